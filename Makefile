@@ -1,7 +1,8 @@
 # beaconnav: one entry point for people and CI (.ci/run calls `make test`).
 #   make demo    run the main job on the bundled example
 #   make test    everything: generated-code check, lint, native firmware tests, pytest, AVR builds
-#   make firmware / fuzz / bench / bench-placement / generate / format
+#   make check-tools   every external tool and runtime the build calls is installed (tools/tools.txt)
+#   make firmware / fuzz / bench / bench-placement / bench-papers / generate / format
 
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
@@ -10,14 +11,18 @@ PY := $(VENV)/bin/python
 BUILD := build
 JOBS ?= 2
 
-.PHONY: all setup demo test generate check-generated lint format format-check \
-        native-tests pytest firmware fuzz fuzz-short bench bench-placement clean vectors
+.PHONY: all setup check-tools demo test generate check-generated lint format format-check \
+        native-tests pytest firmware sim fuzz fuzz-short bench bench-placement bench-decompose bench-papers clean vectors
 
 all: test
 
 setup: $(VENV)/.deps-stamp
-$(VENV)/.deps-stamp: pyproject.toml requirements-lock.txt tools/install-deps.sh
+$(VENV)/.deps-stamp: pyproject.toml requirements-lock.txt tools/install-deps.sh tools/tools.txt
 	tools/install-deps.sh
+
+# Fails with "missing TOOL: apt-get install PKG" for each tool of tools/tools.txt not installed.
+check-tools: setup
+	@echo "== tools"; $(PY) -m tools.check_tools
 
 # ---------------------------------------------------------------------------- protocol
 generate: setup
@@ -31,12 +36,13 @@ vectors: setup
 	$(PY) -m protocol.gen --write-vectors
 
 # ---------------------------------------------------------------------------- style
-CLANG_FORMAT_FILES = $(shell git ls-files 'firmware/*.h' 'firmware/*.cpp' 'firmware/*.c' 'tests/firmware/*.cpp' 'tests/firmware/*.h' 'tests/build/*.cpp' 'tests/build/*.c' 'hardware/*.h' 'hardware/*.c' 'hardware/*.cpp' 2>/dev/null)
+CLANG_FORMAT_FILES = $(shell git ls-files 'firmware/*.h' 'firmware/*.cpp' 'firmware/*.c' 'tests/firmware/*.cpp' 'tests/firmware/*.h' 'tests/boards/*.cpp' 'tests/boards/*.c' 'tests/boards/*.h' 'hardware/*.h' 'hardware/*.c' 'hardware/*.cpp' 2>/dev/null)
 
 lint: setup
 	@echo "== ruff"; $(VENV)/bin/ruff check host tests protocol tools firmware hardware
 	@echo "== ruff format --check"; $(VENV)/bin/ruff format --check host tests protocol tools firmware hardware
 	@echo "== mypy"; $(VENV)/bin/mypy
+	@echo "== import layers (.importlinter)"; $(VENV)/bin/lint-imports --no-cache
 	@$(MAKE) --no-print-directory format-check
 
 format-check:
@@ -53,14 +59,22 @@ native-tests: setup
 	cmake --build $(BUILD)/native -j$(JOBS)
 	cd $(BUILD)/native && ctest --output-on-failure -j$(JOBS)
 
+# -v undoes addopts' -q: one line per test file, so the log shows every folder that ran;
+# -rs lists each skipped test with its reason.
 pytest: setup
-	@echo "== pytest"; $(VENV)/bin/pytest
+	@echo "== pytest"; $(VENV)/bin/pytest -v -rs
 
 firmware: setup
 	@echo "== AVR images (avr-gcc, Arduino core, RF24 from the pyrf24 sdist)"
 	$(MAKE) --no-print-directory -f firmware/avr.mk all
 
-test: setup check-generated lint native-tests pytest firmware fuzz-short
+# The firmware-in-the-loop simulator (hardware/sim/README.md): build/sim/beaconnav-sim runs the
+# images `make firmware` builds. pytest builds its own copy (tests/boards/conftest.py).
+sim: setup
+	@echo "== firmware-in-the-loop simulator (simavr, hardware/sim)"
+	$(MAKE) --no-print-directory -f hardware/sim/sim.mk sim
+
+test: setup check-tools check-generated lint native-tests pytest firmware sim fuzz-short
 	@echo "== make test: all green"
 
 # ---------------------------------------------------------------------------- fuzz / bench
@@ -78,8 +92,20 @@ bench-placement: setup
 	@mkdir -p bench/results
 	$(PY) -m bench.placement
 
+# The three papers of issue 13 (lattices, noise resilience, route-based placement): one report,
+# bench/results/papers.md, plots in bench/results/papers/.
+# Decomposed placement on Dask: warehouse 150 beacons vs single process, 1 vs 2 workers,
+# scaling; writes bench/results/decompose.md (minutes; run it on a quiet machine).
+bench-decompose: setup
+	@mkdir -p bench/results
+	$(PY) -m bench.bench_decompose
+
+bench-papers: setup
+	@mkdir -p bench/results/papers
+	$(PY) -m bench.papers
+
 # ---------------------------------------------------------------------------- demo
-demo: setup
+demo: setup check-tools
 	$(PY) -m tools.demo
 
 clean:

@@ -2,10 +2,12 @@
 
 Writes ``bench/results/localize.md``. Run alone with ``python -m bench.bench_localize``.
 
-The simulated data come from the localiser's own small in-process generator
-(``beaconnav.localize.synthetic``: truth + odometry-model noise + Gaussian ranges), not from
-``beaconnav simulate``, so that these numbers do not depend on the simulator's schedule; the
-events are handed to ``run_localizer`` exactly as a source would yield them.
+The simulated data come from the one simulated world, ``beaconnav.sim`` (the same as
+``beaconnav simulate`` and the demo), as events (``WorldRun.events()``: exactly what a replay
+of its host-link bytes yields, at the wire's resolution). The world runs the board's schedule
+with a 50 ms slot (the SRF04's trigger interval, the shortest a board runs) and reports
+odometry at 20 Hz, so every ping has one odometry increment
+before it: the PCRB's steps are then the pings, with the world's true odometry noise per step.
 
 Speed: one *update* is one odometry prediction, eight ranges and the end of the update
 (estimate with covariance, ESS and the multi-modality test, resampling when the ESS falls
@@ -34,7 +36,9 @@ from beaconnav.localize.lateration import area_centroid, laterate
 from beaconnav.localize.pcrb import pcrb, position_bound_m
 from beaconnav.localize.runner import RunStats, run_localizer
 from beaconnav.localize.sensor import RangeNoise
-from beaconnav.localize.synthetic import SyntheticOptions, SyntheticRun, simulate_run
+from beaconnav.protocol.constants import TIMING_MIN_CYCLE_US
+from beaconnav.sim import Kidnap, SimConfig, SimRangeNoise, World, WorldRun, simulate
+from bench.notes import with_notes
 
 RESULTS = Path(__file__).parent / "results" / "localize.md"
 
@@ -44,6 +48,58 @@ ROOM_BEACONS = [(0, 0), (2, 0), (4, 0), (4, 2), (4, 4), (2, 4), (0, 4), (0, 2)]
 _LOOP = [(3.0, 1.0), (3.0, 3.0), (1.0, 3.0), (1.0, 1.0)]
 ROOM_ROUTE = [(1.0, 1.0), *_LOOP, *_LOOP]
 PRIOR = np.diag([0.05**2, 0.05**2, math.radians(5.0) ** 2])
+#: The world's schedule and motion for these benchmarks: one ping per minimum cycle (the
+#: spec's derived TIMING_MIN_CYCLE_US, today the SRF04's 50 ms trigger interval: no board pings
+#: faster), odometry at 20 Hz so each ping follows one odometry tick, 0.3 m/s, turns on the
+#: spot at 1 rad/s.
+SLOT_US = TIMING_MIN_CYCLE_US
+#: Seeded runs per accuracy row. With 5 the RMSE / PCRB ratio moved by up to 6 % from one
+#: block of 5 seeds to the next (0.996..1.058 and 1.020..1.089 over four blocks), more than
+#: the effects compared here; 20 runs cost a few seconds.
+SEEDS = 20
+ODOMETRY_HZ = 20.0
+TURN_RATE_DPS = math.degrees(1.0)
+
+
+def world_run(
+    deployment: Deployment, route: list[tuple[float, float]], seed: int, **config: object
+) -> WorldRun:
+    return simulate(
+        deployment,
+        World.through(route),
+        SimConfig(
+            seed=seed,
+            slot_us=SLOT_US,
+            odometry_hz=ODOMETRY_HZ,
+            turn_rate_dps=TURN_RATE_DPS,
+            **config,  # type: ignore[arg-type]
+        ),
+    )
+
+
+def bound_along_pings(run: WorldRun, beacons: BeaconTable, prior: np.ndarray) -> np.ndarray:
+    """Position PCRB at every ping, from the run's true poses, noise and clean ranges."""
+    pings = run.pings
+    count = len(pings.t_us)
+    if not np.array_equal(run.odometry_t_us[:count], pings.t_us):
+        raise ValueError("the bound's steps need one odometry tick per ping")
+    index_of = beacons.index_of()
+    clean = pings.clean()
+    measured = [
+        [index_of[int(b)]] if ok else [] for b, ok in zip(pings.beacon_id, clean, strict=True)
+    ]
+    noise = run.config.ranges
+    bounds = pcrb(
+        pings.pose,
+        run.true_increments[:count],
+        measured,
+        beacons,
+        run.config.odometry,
+        noise.sigma0_m,
+        noise.sigma_per_m,
+        prior,
+    )
+    return position_bound_m(bounds)
 
 
 def room_deployment() -> Deployment:
@@ -74,10 +130,14 @@ class SpeedResult:
     cpu_rate: float
 
 
-def measure_speed(particles: int, seconds: float = 3.0) -> SpeedResult:
+def measure_speed(particles: int, seconds: float = 3.0, calibrate: bool = False) -> SpeedResult:
+    """Updates per second (predict + one round of ranges from all 8 room beacons); also used by
+    bench_baselines for the cost of self-calibration (``calibrate``)."""
     deployment = room_deployment()
     beacons = BeaconTable.from_deployment(deployment)
-    config = LocalizerConfig(n_particles=particles, ranges=RangeNoise(0.01, 0.0))
+    config = LocalizerConfig(
+        n_particles=particles, ranges=RangeNoise(0.01, 0.0), calibrate=calibrate
+    )
     pf = ParticleFilter(beacons, beacons.default_area(), config, np.random.default_rng(1))
     truth = [2.0, 1.0, 0.0]
     pf.init_gaussian((truth[0], truth[1], truth[2]), PRIOR)
@@ -116,37 +176,42 @@ class AccuracyResult:
     p95_m: float
     updates: int
     seeds: int
+    #: Per run: (world seed, RMSE, start offset from the truth in m and degrees).
+    runs: list[tuple[int, float, float, float]]
 
     @property
     def ratio(self) -> float:
         return self.rmse_m / self.pcrb_m
 
+    def worst_run(self) -> tuple[int, float, float, float]:
+        return max(self.runs, key=lambda run: run[1])
 
-def _truth_index(run: SyntheticRun, t_s: float, tick_s: float) -> int:
-    return min(round(t_s / tick_s), len(run.truth) - 1)
+    def median_run_rmse_m(self) -> float:
+        return float(np.median([run[1] for run in self.runs]))
 
 
 def accuracy(
     label: str,
-    options: SyntheticOptions,
-    seeds: int = 5,
+    noise: SimRangeNoise,
+    seeds: int = SEEDS,
     particles: int = 10_000,
 ) -> AccuracyResult:
     deployment = room_deployment()
     beacons = BeaconTable.from_deployment(deployment)
-    config = LocalizerConfig(n_particles=particles, ranges=RangeNoise(options.sigma0_m, 0.0))
+    config = LocalizerConfig(n_particles=particles, ranges=RangeNoise(noise.sigma0_m, 0.0))
     squared: list[float] = []
     bounds: list[float] = []
     worst = 0.0
     errors_all: list[float] = []
+    runs: list[tuple[int, float, float, float]] = []
     for seed in range(seeds):
         rng = np.random.default_rng(100 + seed)
-        run = simulate_run(deployment, ROOM_ROUTE, options, rng)
+        run = world_run(deployment, ROOM_ROUTE, seed=100 + seed, ranges=noise)
         # The filter starts from a draw of the prior the bound assumes, not from the truth.
-        start = run.truth[0, 1:] + rng.multivariate_normal(np.zeros(3), PRIOR)
+        start = run.true_poses[0] + rng.multivariate_normal(np.zeros(3), PRIOR)
         estimates = list(
             run_localizer(
-                run.events,
+                run.events(),
                 deployment,
                 config=config,
                 seed=200 + seed,
@@ -154,25 +219,28 @@ def accuracy(
                 initial_covariance=PRIOR,
             )
         )
-        bound = position_bound_m(
-            pcrb(
-                run.truth[:, 1:],
-                run.true_increments,
-                run.measured,
-                beacons,
-                options.odometry,
-                options.sigma0_m,
-                0.0,
-                PRIOR,
-            )
-        )
+        bound = bound_along_pings(run, beacons, PRIOR)
+        ping_t_us = run.pings.t_us
+        run_squared: list[float] = []
         for estimate in estimates:
-            k = _truth_index(run, estimate.t_s, options.tick_s)
-            error = math.hypot(estimate.x_m - run.truth[k, 1], estimate.y_m - run.truth[k, 2])
+            # Each estimate is of the pose at its last ping.
+            k = int(np.searchsorted(ping_t_us, round(estimate.t_s * 1e6)))
+            truth = run.pings.pose[k]
+            error = math.hypot(estimate.x_m - truth[0], estimate.y_m - truth[1])
             squared.append(error * error)
+            run_squared.append(error * error)
             errors_all.append(error)
             bounds.append(float(bound[k] ** 2))
             worst = max(worst, error)
+        offset = start - run.true_poses[0]
+        runs.append(
+            (
+                100 + seed,
+                math.sqrt(float(np.mean(run_squared))),
+                math.hypot(offset[0], offset[1]),
+                math.degrees(offset[2]),
+            )
+        )
     return AccuracyResult(
         label=label,
         rmse_m=math.sqrt(float(np.mean(squared))),
@@ -181,6 +249,7 @@ def accuracy(
         p95_m=float(np.percentile(errors_all, 95)),
         updates=len(squared),
         seeds=seeds,
+        runs=runs,
     )
 
 
@@ -193,7 +262,7 @@ class ComparisonResult:
     fixes: int
 
 
-def static_estimators(options: SyntheticOptions, seeds: int = 5) -> list[ComparisonResult]:
+def static_estimators(noise: SimRangeNoise, seeds: int = SEEDS) -> list[ComparisonResult]:
     """Lateration and the area centroid on each round of 8 pings (no motion model)."""
     deployment = room_deployment()
     beacons = BeaconTable.from_deployment(deployment)
@@ -202,20 +271,19 @@ def static_estimators(options: SyntheticOptions, seeds: int = 5) -> list[Compari
     centroid_errors: list[float] = []
     index_of = beacons.index_of()
     for seed in range(seeds):
-        run = simulate_run(deployment, ROOM_ROUTE, options, np.random.default_rng(100 + seed))
+        run = world_run(deployment, ROOM_ROUTE, seed=100 + seed, ranges=noise)
         rounds: dict[int, list[RangeEvent | TimeoutEvent]] = {}
-        for event in run.events:
+        for event in run.events():
             if isinstance(event, RangeEvent | TimeoutEvent):
-                k = round(event.t_s / options.tick_s)
-                rounds.setdefault(k // len(beacons), []).append(event)
+                k = round(event.t_s * 1e6 / run.cycle_us)
+                rounds.setdefault(k // len(run.schedule), []).append(event)
         for pings in rounds.values():
-            last = round(pings[-1].t_s / options.tick_s)
-            truth = run.truth[last, 1:3]
+            truth = run.poses_at([pings[-1].t_s])[0, :2]
             heard = [index_of[e.beacon_id] for e in pings if isinstance(e, RangeEvent)]
             missed = [index_of[e.beacon_id] for e in pings if isinstance(e, TimeoutEvent)]
             ranges = np.array([e.range_m for e in pings if isinstance(e, RangeEvent)])
             if len(heard) >= 3:
-                fix = laterate(ranges, beacons.positions()[heard], options.sigma0_m)
+                fix = laterate(ranges, beacons.positions()[heard], noise.sigma0_m)
                 lateration_errors.append(math.hypot(fix.x_m - truth[0], fix.y_m - truth[1]))
             centre = area_centroid(visibility, heard, missed)
             if centre is not None:
@@ -256,15 +324,16 @@ RECOVERED_M = 0.05
 
 def kidnap(seed: int, particles: int = 10_000) -> KidnapResult:
     deployment = corridor_deployment()
-    options = SyntheticOptions(kidnap_at_s=KIDNAP_AT_S, kidnap_offset_m=(-5.0, 0.0))
-    rng = np.random.default_rng(300 + seed)
-    run = simulate_run(deployment, CORRIDOR_ROUTE, options, rng)
-    config = LocalizerConfig(n_particles=particles, ranges=RangeNoise(options.sigma0_m, 0.0))
+    kidnapping = Kidnap(at_s=KIDNAP_AT_S, offset_m=(-5.0, 0.0))
+    run = world_run(deployment, CORRIDOR_ROUTE, seed=300 + seed, kidnap=kidnapping)
+    config = LocalizerConfig(
+        n_particles=particles, ranges=RangeNoise(run.config.ranges.sigma0_m, 0.0)
+    )
     stats = RunStats()
-    start = run.truth[0, 1:]
+    start = run.true_poses[0]
     estimates = list(
         run_localizer(
-            run.events,
+            run.events(),
             deployment,
             config=config,
             seed=400 + seed,
@@ -273,14 +342,9 @@ def kidnap(seed: int, particles: int = 10_000) -> KidnapResult:
         )
     )
     times = np.array([e.t_s for e in estimates])
-    errors = np.array(
-        [
-            math.hypot(
-                e.x_m - run.truth[_truth_index(run, e.t_s, options.tick_s), 1],
-                e.y_m - run.truth[_truth_index(run, e.t_s, options.tick_s), 2],
-            )
-            for e in estimates
-        ]
+    truth = run.poses_at(times)
+    errors = np.hypot(
+        [e.x_m for e in estimates] - truth[:, 0], [e.y_m for e in estimates] - truth[:, 1]
     )
     after = times >= KIDNAP_AT_S
     bad = np.nonzero(after & (errors >= RECOVERED_M))[0]
@@ -309,13 +373,13 @@ def main() -> None:
     started = time.perf_counter()
     load = os.getloadavg()
     speeds = [measure_speed(10_000), measure_speed(100_000)]
-    clean = accuracy("clean, sigma = 1 cm", SyntheticOptions(sigma0_m=0.01))
+    clean = accuracy("clean, sigma = 1 cm", SimRangeNoise(sigma0_m=0.01))
     rough = accuracy(
         "10 % outliers + beacon 3 dead",
-        SyntheticOptions(sigma0_m=0.01, outlier_fraction=0.1, dead_beacons=(3,)),
+        SimRangeNoise(sigma0_m=0.01, outlier_prob=0.1, dead_beacons=(3,)),
     )
     kidnaps = [kidnap(seed) for seed in range(5)]
-    comparison = static_estimators(SyntheticOptions(sigma0_m=0.01))
+    comparison = static_estimators(SimRangeNoise(sigma0_m=0.01))
     lines = [
         "# Localiser benchmarks (`bench/bench_localize.py`)",
         "",
@@ -340,7 +404,8 @@ def main() -> None:
         "## Accuracy against the posterior Cramer-Rao bound",
         "",
         "Room 4 m x 4 m, 8 beacons (triangle coverage, 60-degree half angle, 6.5 m), square "
-        "route 1 m inside the walls driven twice at 0.3 m/s, one ping per 40 ms round-robin, "
+        "route 1 m inside the walls driven twice at 0.3 m/s, one ping per "
+        f"{SLOT_US // 1000} ms round-robin (the simulated world, `beaconnav.sim`), "
         "odometry alphas 0.02/0.002/0.01/0.002, 10,000 particles, start drawn from the prior "
         "N(truth, diag(5 cm, 5 cm, 5 deg)^2) that the bound also assumes. RMSE and PCRB are "
         "root-mean-square over every update of "
@@ -357,13 +422,20 @@ def main() -> None:
     lines += [
         "",
         f"- clean RMSE / PCRB = {clean.ratio:.3f} (target <= 1.3).",
+        *[
+            f"- {r.label}: median run RMSE {1000 * r.median_run_rmse_m():.2f} mm; worst run "
+            f"world seed {w[0]}, RMSE {1000 * w[1]:.2f} mm, started {100 * w[2]:.1f} cm and "
+            f"{w[3]:.1f} deg from the truth (the prior's sigmas: 5 cm, 5 deg)."
+            for r in (clean, rough)
+            for w in [r.worst_run()]
+        ],
         f"- outliers + dead beacon: RMSE = {rough.rmse_m / clean.rmse_m:.2f} x clean "
         f"(target <= 2), largest error {1000 * rough.max_error_m:.1f} mm (no divergence). "
         "The bound covers the Gaussian part of the noise only, so this run is compared with "
         "the clean one, not with the bound.",
         "",
         "For comparison, the same clean runs without a motion model (a fix per round of "
-        "8 pings, while the robot moves 10 cm):",
+        f"8 pings, while the robot moves {0.3 * 8 * SLOT_US / 1e4:.0f} cm):",
         "",
         "| estimator | fixes | RMSE (mm) | p95 (mm) |",
         "| --- | ---: | ---: | ---: |",
@@ -399,7 +471,7 @@ def main() -> None:
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     from beaconnav.fileio import write_text_atomic
 
-    write_text_atomic(RESULTS, "\n".join(lines))
+    write_text_atomic(RESULTS, with_notes(RESULTS, "\n".join(lines)))
     print("\n".join(lines))
 
 

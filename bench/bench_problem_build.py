@@ -17,7 +17,7 @@ from beaconnav.fileio import write_text_atomic
 from beaconnav.maps.mapio import load_map
 from beaconnav.maps.paths import load_path, sample_path
 from beaconnav.maps.random_map import generate_random_map
-from beaconnav.placement.build import build_problem_from_parts
+from beaconnav.placement.build import build_problem
 from beaconnav.placement.candidates import corner_candidates
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,9 +50,7 @@ def main() -> None:
         path_spec = replace(spec, sample_spacing_m=spacing)
         sampled, t_route = timed(lambda ps=path_spec: sample_path(plan, ps))
         cands, t_cand = timed(lambda o=orientations: corner_candidates(plan, o))
-        problem, t_cov = timed(
-            lambda m=model, s=sampled, c=cands: build_problem_from_parts(plan, s, m, c)
-        )
+        problem, t_cov = timed(lambda m=model, s=sampled, c=cands: build_problem(plan, s, m, c))
         lines.append(
             f"| office, {spacing} m spacing, {orientations} headings | {problem.k} | {problem.s} "
             f"| {t_route * 1e3:.0f} ms | {t_cand * 1e3:.0f} ms | {t_cov * 1e3:.0f} ms |"
@@ -62,7 +60,7 @@ def main() -> None:
 
         def full(seed: int = seed) -> object:
             generated = generate_random_map(seed)
-            return build_problem_from_parts(generated.plan, generated.path, CoverageModel())
+            return build_problem(generated.plan, generated.path, CoverageModel())
 
         problem, elapsed = timed(full, 3)
         ks.append(problem.k)

@@ -1,14 +1,17 @@
 """Simulator speed (target: >= 100x real time) and ingest replay throughput.
 
-Runs ``beaconnav.sim.simulate`` on the bundled office map and route with eight beacons on wall
-corners (SRF04 triangle model, the deployment defaults), with and without the map's walls,
-then replays the produced byte stream through ``ReplaySource``. Best of ``REPEATS`` wall-clock
+Runs the simulated world (``beaconnav.sim.simulate``) on the bundled office map and route with
+eight beacons on wall corners (SRF04 triangle model, the deployment defaults), with and without
+the map's walls, in both output forms (host-link bytes, as ``beaconnav simulate`` writes them,
+and ingest events, as the tests and benchmarks take them), then replays the produced byte
+stream through ``ReplaySource``. Best of ``REPEATS`` wall-clock
 runs on this machine; results go to ``bench/results/sim.md``.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import platform
 import tempfile
 import time
@@ -20,13 +23,14 @@ from typing import TypeVar
 import numpy as np
 
 from beaconnav.deployment import Beacon, CoverageModel, Deployment
+from beaconnav.fileio import write_text_atomic
+from beaconnav.geometry import beacon_covers, shape_for
 from beaconnav.ingest import Event, ReplaySource
 from beaconnav.maps.mapio import load_map
 from beaconnav.maps.paths import load_path, sample_path
-from beaconnav.placement.coverage import shape_for
-from beaconnav.placement.visibility import ORIGIN_NUDGE_M, line_of_sight
-from beaconnav.sim import RangeNoiseKnobs, SimConfig, simulate
-from beaconnav.sim.world import world_from_plan, world_without_map
+from beaconnav.sim import SimConfig, SimRangeNoise, WorldRun, simulate
+from beaconnav.sim.world import World, world_from_plan, world_without_map
+from bench.notes import with_notes
 
 ROOT = Path(__file__).resolve().parent.parent
 MAP = ROOT / "examples" / "office" / "office.yaml"
@@ -51,12 +55,7 @@ def _corner_deployment() -> Deployment:
     for x, y in plan.corner_xy:
         for k in range(16):
             theta = 22.5 * k
-            origin = np.array([x, y]) + ORIGIN_NUDGE_M * np.array(
-                [math.cos(math.radians(theta)), math.sin(math.radians(theta))]
-            )
-            heard = shape.covers(np.array([x, y]), theta, samples)
-            if np.any(heard):
-                heard[heard] = line_of_sight(origin, samples[heard], plan.walls)
+            heard = beacon_covers(shape, (x, y), theta, samples, plan.walls)
             candidates.append((float(x), float(y), theta, heard))
     counts = np.zeros(len(samples))
     beacons = []
@@ -70,11 +69,13 @@ def _corner_deployment() -> Deployment:
 
 
 def _best_of(function: Callable[[], T], repeats: int) -> tuple[float, T]:
+    """Best CPU time of ``repeats`` calls: single-threaded work, so CPU seconds are the one-core
+    figure even when other processes share the cores (wall time is not)."""
     best = math.inf
     for _ in range(repeats):
-        started = time.perf_counter()
+        started = time.process_time()
         result = function()
-        best = min(best, time.perf_counter() - started)
+        best = min(best, time.process_time() - started)
     return best, result
 
 
@@ -82,29 +83,48 @@ def _replay(path: Path) -> list[Event]:
     return list(ReplaySource(path))
 
 
+def _as_bytes(deployment: Deployment, world: World, config: SimConfig) -> tuple[WorldRun, bytes]:
+    run = simulate(deployment, world, config)
+    return run, run.wire()
+
+
+def _as_events(
+    deployment: Deployment, world: World, config: SimConfig
+) -> tuple[WorldRun, list[Event]]:
+    run = simulate(deployment, world, config)
+    return run, run.events()
+
+
 def main() -> None:
+    load = os.getloadavg()
     deployment = _corner_deployment()
     plan = load_map(MAP)
     spec = load_path(PATH)
     worlds = {"office map (walls)": world_from_plan(plan, spec), "no map": world_without_map(spec)}
     config = SimConfig(
         seed=1,
-        ranges=RangeNoiseKnobs(jitter_mm=10.0, nlos_prob=0.05, dropout=0.05, outlier_prob=0.05),
+        ranges=SimRangeNoise(sigma0_m=0.01, nlos_prob=0.05, dropout=0.05, outlier_prob=0.05),
     )
     rows = []
     replay_rows = []
     for name, world in worlds.items():
-        elapsed_s, sim = _best_of(partial(simulate, deployment, world, config), REPEATS)
-        heard = sim.pings["heard"] / max(1, sim.pings.total())
+        bytes_s, (sim, wire) = _best_of(partial(_as_bytes, deployment, world, config), REPEATS)
+        events_s, (_, world_events) = _best_of(
+            partial(_as_events, deployment, world, config), REPEATS
+        )
+        heard = sim.ping_counts["heard"] / max(1, sim.ping_counts.total())
         rows.append(
-            f"| {name} | {sim.duration_s:.1f} | {elapsed_s:.3f} | "
-            f"**{sim.duration_s / elapsed_s:.0f}x** | {sim.frames.total()} | "
-            f"{len(sim.wire)} | {heard:.0%} |"
+            f"| {name} | {sim.duration_s:.1f} | {bytes_s:.3f} | "
+            f"**{sim.duration_s / bytes_s:.0f}x** | {events_s:.3f} | "
+            f"**{sim.duration_s / events_s:.0f}x** | {sim.frame_counts.total()} | "
+            f"{len(wire)} | {heard:.0%} |"
         )
         with tempfile.TemporaryDirectory() as scratch:
             run = Path(scratch) / "run.bin"
-            run.write_bytes(sim.wire)
+            run.write_bytes(wire)
             replay_s, events = _best_of(partial(_replay, run), REPEATS)
+        if events != world_events:
+            raise AssertionError(f"{name}: the events form differs from a replay of the bytes")
         replay_rows.append(
             f"| {name} | {len(events)} | {replay_s:.3f} | {len(events) / replay_s:,.0f} | "
             f"{sim.duration_s / replay_s:.0f}x |"
@@ -113,27 +133,32 @@ def main() -> None:
         [
             "# Simulator and replay speed",
             "",
-            f"`python -m bench.bench_sim`, best of {REPEATS}, one core, {platform.machine()}, "
-            f"Python {platform.python_version()}. Office example map and route, "
+            f"`python -m bench.bench_sim`, best of {REPEATS} in CPU seconds (one core), "
+            f"{platform.machine()}, Python {platform.python_version()}, load average at start "
+            f"{load[0]:.2f}. Office example map and route, "
             f"{len(deployment.beacons)} beacons on wall corners (SRF04 triangle: "
             f"{deployment.model.half_angle_deg} deg half angle, {deployment.model.max_range_m} m), "
-            f"slot {config.slot_us} us, odometry {config.odometry_hz:g} Hz, noise: jitter 10 mm, "
-            "5% NLOS, 5% dropout, 5% outliers. Target: >= 100x real time.",
+            f"slot {config.slot_us} us (cycle {sim.cycle_us} us), odometry "
+            f"{config.odometry_hz:g} Hz, noise: sigma 10 mm, 5% NLOS, 5% dropout, 5% outliers. "
+            "Target: >= 100x real time. Bytes: `simulate` + `WorldRun.wire()` (what "
+            "`beaconnav simulate` writes); events: `simulate` + `WorldRun.events()` (no bytes; "
+            "checked equal to the replay below).",
             "",
-            "| world | simulated s | wall s | speed | frames | bytes | pings heard |",
-            "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+            "| world | simulated s | bytes: CPU s | speed | events: CPU s | speed | frames "
+            "| bytes | pings heard |",
+            "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
             *rows,
             "",
             "Replaying the produced byte file through `ReplaySource` (decode + events, fast mode):",
             "",
-            "| world | events | wall s | events/s | speed |",
+            "| world | events | CPU s | events/s | speed |",
             "| --- | ---: | ---: | ---: | ---: |",
             *replay_rows,
             "",
         ]
     )
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(text, encoding="utf-8")
+    write_text_atomic(RESULTS, with_notes(RESULTS, text))
     print(text)
 
 

@@ -31,11 +31,14 @@ from pathlib import Path
 import numpy as np
 
 from beaconnav.fileio import write_text_atomic
-from beaconnav.placement.problem import PlacementProblem, random_problem
+from beaconnav.maps.random_map import RandomMapSpec, generate_random_map
+from beaconnav.placement.build import build_problem
+from beaconnav.placement.problem import PlacementProblem
 from beaconnav.placement.search import solve
 from beaconnav.placement.search.compiled import compile_problem
 from beaconnav.placement.search.delta import SwapState
 from beaconnav.placement.search.paper import random_placement
+from tests.host.placement.support import random_problem
 
 log = logging.getLogger("bench.placement")
 
@@ -51,14 +54,7 @@ PAPER_HC_RUNTIME_S = 0.344
 
 
 def _maps_source() -> tuple[str, Callable[[int], PlacementProblem]]:
-    """A1's random hallway maps + build_problem if present, else synthetic random_problem."""
-    try:
-        from beaconnav.maps.random_map import RandomMapSpec, generate_random_map
-        from beaconnav.placement.problem import build_problem
-    except ImportError:  # pragma: no cover - only before the maps package exists
-        return "random_problem(seed, k=200, s=200) (no random map generator available)", (
-            lambda seed: random_problem(seed, 200, 200)
-        )
+    """Random hallway maps (``beaconnav.maps.random_map``) + build_problem."""
 
     def make(seed: int, spacing: float | None = None) -> PlacementProblem:
         spec = RandomMapSpec() if spacing is None else RandomMapSpec(sample_spacing_m=spacing)

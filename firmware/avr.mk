@@ -1,7 +1,9 @@
 # Offline AVR build of the two firmware images (CI's route; PlatformIO users have platformio.ini).
 #
-#   make -f firmware/avr.mk all            beacon + robot: ELF, HEX, avr-size, budget checks
-#   make -f firmware/avr.mk beacon BEACON_ID=3
+#   make -f firmware/avr.mk all            beacon, robot (ATmega2560), robot_1280 (ATmega1280):
+#                                          ELF, HEX, avr-size, budget and stack checks; and
+#                                          robot_can_compile_check (below)
+#   make -f firmware/avr.mk beacon BEACON_ID=3 RADIO_CHANNEL=76 RADIO_ADDRESS=BNAV1
 #   make -f firmware/avr.mk robot_can MCP2515_DIR=<autowp-mcp2515 1.3.1 checkout>   (not in all)
 #   make -f firmware/avr.mk clean
 #
@@ -75,6 +77,13 @@ ROBOT_RAM_MAX := 8192
 ROBOT_LIMIT_KIND := chip
 # ATmega2560: WDT 12, TIMER4_CAPT 41, TIMER5_CAPT 46, TIMER5_OVF 50.
 ROBOT_VECTORS := 12 41 46 50
+# ATmega1280 (the original Seeeduino Mega): 128 KB minus an 8 KB boot section (the stk500v2
+# bootloader docs/firmware.md has it run; the stock 4 KB ATmegaBOOT leaves more); same vector
+# numbers as the 2560.
+ROBOT_1280_FLASH_MAX := 122880
+ROBOT_1280_RAM_MAX := 8192
+ROBOT_1280_LIMIT_KIND := chip
+ROBOT_1280_VECTORS := $(ROBOT_VECTORS)
 ROBOT_CAN_FLASH_MAX := $(ROBOT_FLASH_MAX)
 ROBOT_CAN_RAM_MAX := $(ROBOT_RAM_MAX)
 ROBOT_CAN_LIMIT_KIND := chip
@@ -83,15 +92,32 @@ ROBOT_CAN_VECTORS := $(ROBOT_VECTORS)
 # ---------------------------------------------------------------------------- sources
 # Portable modules linked into each image (firmware/lib/<module>/*.cpp). Only what the board's
 # entry point uses, so a module under construction elsewhere cannot break the other board.
-BEACON_MODULES := protocol beacon_node config_store host_link ranging robot_scheduler
-ROBOT_MODULES := protocol ranging robot_scheduler host_link config_store
+BEACON_MODULES := protocol beacon_node config_store host_link ranging robot_scheduler analog
+ROBOT_MODULES := protocol ranging robot_scheduler host_link config_store analog
+ROBOT_1280_MODULES := $(ROBOT_MODULES)
 ROBOT_CAN_MODULES := $(ROBOT_MODULES)
 
-BOARDS := beacon robot
+# Stack: every function's frame must stay under this, and none may be dynamic (alloca,
+# variable-length arrays). Measured by gcc -fstack-usage when each file is compiled (fat LTO
+# objects, so the compile step generates code): frames after inlining inside a file, before
+# LTO inlines across files. (avr-gcc 5.4 crashes with -fstack-usage at the LTO link.)
+BEACON_FRAME_MAX := 128
+ROBOT_FRAME_MAX := 160
+ROBOT_1280_FRAME_MAX := $(ROBOT_FRAME_MAX)
+ROBOT_CAN_FRAME_MAX := $(ROBOT_FRAME_MAX)
+
+# Not measured: bn_early_init.cpp's naked .init3 routine has no frame for -fstack-usage to
+# measure (gcc warns, and -Werror fails it); it runs before any stack is in use.
+NO_STACK_USAGE_SOURCES := firmware/boards/bn_early_init.cpp
+
+BOARDS := beacon robot robot_1280
 # The CAN variant needs the MCP2515 library, which no Debian package ships: CI does not build it.
 # PlatformIO users get it through lib_deps (env robot_can); offline, point MCP2515_DIR at a
 # checkout of the same version (autowp/arduino-mcp2515 v1.3.1).
 MCP2515_DIR ?=
+# CI compiles (never links) the robot_can sources against a declarations-only stub of the
+# library's API, so a change that breaks the CAN image fails `make firmware` too.
+MCP2515_COMPILE_STUB := tests/boards/stubs/mcp2515_compile_stub
 
 CORE_DIR := $(ARDUINO_AVR)/cores/arduino
 CORE_SOURCES := $(wildcard $(CORE_DIR)/*.c $(CORE_DIR)/*.cpp $(CORE_DIR)/*.S)
@@ -99,15 +125,15 @@ SPI_SOURCES := $(ARDUINO_AVR)/libraries/SPI/src/SPI.cpp
 
 # Warning-free third-party flags. DECIMAL_DIG: Debian's avr-gcc 5.4 <float.h> does not define
 # it for C++, and the core's WString.cpp needs it.
-THIRD_PARTY_FLAGS := -w -DDECIMAL_DIG=9
+THIRD_PARTY_FLAGS := -w -DDECIMAL_DIG=9 -fstack-usage
 # Code generation as PlatformIO's atmelavr platform sets it for framework = arduino (-Os, LTO,
 # no exceptions, no thread-safe statics); build_flags.py adds the section flags and -std.
-OPT_FLAGS := -Os -flto
+OPT_FLAGS := -Os -flto -ffat-lto-objects
 CXX_ONLY_FLAGS := -fno-exceptions -fno-threadsafe-statics -fpermissive
 LINK_FLAGS := -Os -flto -fuse-linker-plugin -Wl,--gc-sections
 
-.PHONY: all clean $(BOARDS) robot_can rf24-source
-all: $(BOARDS)
+.PHONY: all clean $(BOARDS) robot_can robot_can_compile_check rf24-source
+all: $(BOARDS) robot_can_compile_check
 rf24-source: $(RF24_STAMP)
 
 # Write $(2) to file $(1) only when it changed, so a new BEACON_ID or flag rebuilds everything
@@ -116,14 +142,16 @@ define write_if_changed
 $(shell mkdir -p $(dir $(1)); printf '%s\n' '$(2)' | cmp -s - $(1) 2>/dev/null || printf '%s\n' '$(2)' > $(1))
 endef
 
-# $(1) image name (build_flags.py env), $(2) upper-case prefix for its variables,
-# $(3) its entry-point directory under firmware/, $(4) extra third-party sources, $(5) their -I
+# $(1) image name (output directory), $(2) upper-case prefix for its variables,
+# $(3) its entry-point directory under firmware/, $(4) extra third-party sources, $(5) their -I,
+# $(6) the build_flags.py env if it is not $(1)
 define board_rules
-$(1)_TARGET := $$(shell $(PYTHON) firmware/build_flags.py $(1) --target || echo BUILD_FLAGS_FAILED)
-$(1)_COMMON := $$(shell $(PYTHON) firmware/build_flags.py $(1) || echo BUILD_FLAGS_FAILED)
-$(1)_STRICT := $$(shell $(PYTHON) firmware/build_flags.py $(1) --strict || echo BUILD_FLAGS_FAILED)
+$(1)_ENV := $(or $(6),$(1))
+$(1)_TARGET := $$(shell $(PYTHON) firmware/build_flags.py $$($(1)_ENV) --target || echo BUILD_FLAGS_FAILED)
+$(1)_COMMON := $$(shell $(PYTHON) firmware/build_flags.py $$($(1)_ENV) || echo BUILD_FLAGS_FAILED)
+$(1)_STRICT := $$(shell $(PYTHON) firmware/build_flags.py $$($(1)_ENV) --strict || echo BUILD_FLAGS_FAILED)
 ifneq (,$$(findstring BUILD_FLAGS_FAILED,$$($(1)_TARGET) $$($(1)_COMMON) $$($(1)_STRICT)))
-$$(error firmware/build_flags.py $(1) failed (see the message above))
+$$(error firmware/build_flags.py $$($(1)_ENV) failed (see the message above))
 endif
 $(1)_MCU := $$(patsubst MCU=%,%,$$(filter MCU=%,$$($(1)_TARGET)))
 $(1)_F_CPU := $$(patsubst F_CPU=%,%,$$(filter F_CPU=%,$$($(1)_TARGET)))
@@ -151,7 +179,8 @@ $(1)_LIB_OBJECTS := $$($(1)_OUT)/third_party/RF24.cpp.o $$($(1)_OUT)/third_party
 $$($(1)_OUT)/own/%.cpp.o: %.cpp $$($(1)_FLAGS_FILE) | $(RF24_STAMP)
 	@mkdir -p $$(@D)
 	@echo "  CXX [$(1)] $$<"
-	@$(CXX) $$($(1)_BASE) $(CXX_ONLY_FLAGS) $$($(1)_STRICT) -c $$< -o $$@
+	@$(CXX) $$($(1)_BASE) $(CXX_ONLY_FLAGS) $$($(1)_STRICT) \
+	  $$(if $$(filter $(NO_STACK_USAGE_SOURCES),$$<),,-fstack-usage) -c $$< -o $$@
 $$($(1)_OUT)/own/%.c.o: %.c $$($(1)_FLAGS_FILE) | $(RF24_STAMP)
 	@mkdir -p $$(@D)
 	@echo "  CC  [$(1)] $$<"
@@ -191,13 +220,18 @@ $(1): $$($(1)_OUT)/$(1).hex
 	@$(SIZE) --format=avr --mcu=$$($(1)_MCU) $$($(1)_OUT)/$(1).elf | grep -E 'Program|Data'
 	@$(PYTHON) firmware/check_image.py $$($(1)_OUT)/$(1).elf --name $(1) \
 	  --flash-max $$($(2)_FLASH_MAX) --ram-max $$($(2)_RAM_MAX) --kind $$($(2)_LIMIT_KIND) \
-	  $$(addprefix --require-vector ,$$($(2)_VECTORS))
+	  $$(addprefix --require-vector ,$$($(2)_VECTORS)) \
+	  --frame-max $$($(2)_FRAME_MAX) --stack-usage-dir $$($(1)_OUT)
 
 -include $$(patsubst %.o,%.d,$$($(1)_OWN_OBJECTS) $$($(1)_CORE_OBJECTS) $$($(1)_LIB_OBJECTS))
 endef
 
 $(eval $(call board_rules,beacon,BEACON,beacon))
 $(eval $(call board_rules,robot,ROBOT,robot))
+$(eval $(call board_rules,robot_1280,ROBOT_1280,robot))
+$(eval $(call board_rules,robot_can_stub,ROBOT_CAN,robot,,-I$(MCP2515_COMPILE_STUB),robot_can))
+robot_can_compile_check: $(robot_can_stub_OWN_OBJECTS)
+	@echo "  robot_can: $(words $^) sources compile against the MCP2515 compile stub (not linked)"
 ifneq ($(MCP2515_DIR),)
 $(eval $(call board_rules,robot_can,ROBOT_CAN,robot,$(MCP2515_DIR)/mcp2515.cpp,-I$(MCP2515_DIR)))
 else

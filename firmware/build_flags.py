@@ -11,6 +11,11 @@ Only the standard library is used: PlatformIO runs this with whatever ``python``
 ``BEACON_ID`` (environment variable, default 1) is the beacon's id baked into the image; the
 deployment sheet prints one per beacon: ``BEACON_ID=3 make firmware`` or
 ``BEACON_ID=3 pio run -e beacon``. It only seeds an empty EEPROM; an id stored over serial wins.
+
+``RADIO_CHANNEL`` (0..83, default 76) and ``RADIO_ADDRESS`` (5 letters or digits, default
+``BNAV1``) are the site's nRF24 channel and address, the same for the robot and every beacon of
+one installation: two sites (or two robots' beacon sets) side by side use different ones. The
+deployment sheet prints them next to ``BEACON_ID``.
 """
 
 from __future__ import annotations
@@ -26,6 +31,15 @@ FW_VERSION_MINOR = 1
 
 BEACON_ID_MIN = 1
 BEACON_ID_MAX = 254  # 255 addresses every beacon (protocol/spec.yaml PING.beacon_id)
+
+# nRF24L01+ channel n is 2400 + n MHz; the 2.4 GHz ISM band ends at 2483.5 MHz, and a 1 Mbit/s
+# carrier is ~1 MHz wide, so channel 83 is the highest one inside the band.
+RADIO_CHANNEL_MAX = 83
+# 2.476 GHz: RF24's own default, clear of Bluetooth LE's advertising channels (2402, 2426,
+# 2480 MHz); it overlaps Wi-Fi channels 11-13, which the short, CRC-checked PINGs tolerate.
+RADIO_CHANNEL_DEFAULT = 76
+RADIO_ADDRESS_LEN = 5  # nRF24 address width in bytes (SETUP_AW = 5)
+RADIO_ADDRESS_DEFAULT = "BNAV1"
 
 # Warnings for our own code (firmware/beacon, firmware/robot, firmware/lib). The Arduino core
 # and RF24 are third-party and compiled without these.
@@ -70,11 +84,21 @@ TARGETS: dict[str, Target] = {
         variant="eightanaloginputs",
         defines={"BN_BOARD_BEACON": "1"},
     ),
-    # Seeeduino Mega (ATmega2560, 16 MHz); PlatformIO board megaatmega2560.
+    # Seeeduino Mega 2560 / Arduino Mega 2560 (ATmega2560, 16 MHz); PlatformIO board
+    # megaatmega2560.
     "robot": Target(
         mcu="atmega2560",
         f_cpu=16_000_000,
         arduino_board="AVR_MEGA2560",
+        variant="mega",
+        defines=ROBOT_DEFINES,
+    ),
+    # The original Seeeduino Mega (and Arduino Mega) carries an ATmega1280: half the flash,
+    # the same pins, timers and vector numbers; PlatformIO board megaatmega1280.
+    "robot_1280": Target(
+        mcu="atmega1280",
+        f_cpu=16_000_000,
+        arduino_board="AVR_MEGA",
         variant="mega",
         defines=ROBOT_DEFINES,
     ),
@@ -111,6 +135,42 @@ def beacon_id_from_environment(environ: dict[str, str]) -> int:
     return beacon_id
 
 
+def radio_channel_from_environment(environ: dict[str, str]) -> int:
+    raw = environ.get("RADIO_CHANNEL", str(RADIO_CHANNEL_DEFAULT)).strip()
+    try:
+        channel = int(raw, 10)
+    except ValueError:
+        raise FlagError(f"RADIO_CHANNEL={raw!r} is not an integer") from None
+    if not 0 <= channel <= RADIO_CHANNEL_MAX:
+        raise FlagError(
+            f"RADIO_CHANNEL={channel} is outside 0..{RADIO_CHANNEL_MAX} "
+            f"(2400 + {channel} MHz is outside the 2.4 GHz ISM band)"
+        )
+    return channel
+
+
+def radio_address_from_environment(environ: dict[str, str]) -> bytes:
+    raw = environ.get("RADIO_ADDRESS", RADIO_ADDRESS_DEFAULT).strip()
+    if len(raw) != RADIO_ADDRESS_LEN or not (raw.isascii() and raw.isalnum()):
+        raise FlagError(
+            f"RADIO_ADDRESS={raw!r} must be {RADIO_ADDRESS_LEN} ASCII letters or digits"
+        )
+    if len(set(raw)) == 1:
+        # One repeated byte is the kind of address the nRF24 datasheet warns noise can match.
+        raise FlagError(f"RADIO_ADDRESS={raw!r} repeats one character: use a varied address")
+    return raw.encode("ascii")
+
+
+def radio_flags(environ: dict[str, str]) -> list[str]:
+    """The site's channel and address as defines (bn_board_config.h uses them)."""
+    channel = radio_channel_from_environment(environ)
+    address = radio_address_from_environment(environ)
+    return [
+        f"-DBN_RADIO_CHANNEL={channel}",
+        "-DBN_RADIO_ADDRESS_BYTES=" + ",".join(f"0x{byte:02X}" for byte in address),
+    ]
+
+
 def common_flags(env_name: str, environ: dict[str, str]) -> list[str]:
     """Defines and code-generation flags for every source file of the image."""
     if env_name == "native":
@@ -121,6 +181,7 @@ def common_flags(env_name: str, environ: dict[str, str]) -> list[str]:
     flags.append(f"-DBN_FW_VERSION=0x{version:04X}")
     for name, value in target.defines.items():
         flags.append(f"-D{name}={value}")
+    flags.extend(radio_flags(environ))
     if env_name == "beacon":
         flags.append(f"-DBEACON_ID={beacon_id_from_environment(environ)}")
     return flags

@@ -9,34 +9,126 @@
 # (UTF-8, occupies the rest of the payload). Names carry their units.
 protocol_version: 1
 
-timing:
-  # All in microseconds. See protocol/README.md for the diagram.
-  beacon_burst_latency_us:
-    value: 800
-    doc: Beacon RX_DR interrupt to the rising edge of the SRF04 TRIG pulse. Fixed by a timer
-      compare on the beacon, long enough to read the payload over SPI and check the id.
-  trigger_pulse_us:
-    value: 10
-    doc: SRF04 TRIG pulse width (datasheet minimum 10 us); the burst starts on the falling edge.
-  max_range_mm:
-    value: 6000
-    doc: Longest range the robot listens for; sets the capture window.
-  capture_margin_us:
-    value: 1000
-    doc: Added to the capture window for the SRF04's internal delays and calibration offsets.
-  guard_us:
-    value: 10000
-    doc: Quiet time after a capture window before the next ping, so reverberation from the
-      previous burst (a few metres of room echo) has died out.
-  slot_us:
-    value: 31000
-    doc: Default time per ping slot. The robot's minimum cycle is TX allowance (500 us) + burst
-      latency + capture window (max range at c(-10 C) + margin) + settle (100 us) + guard =
-      30.86 ms, so 31 ms; 8 beacons in round robin give 32 ranges/s per robot.
+# ---------------------------------------------------------------------------- constants
+# Timing and physics constants that the firmware, the host and the docs share. Generated into
+# firmware/lib/protocol/bn_constants.h as BN_<GROUP>_<NAME> (e.g. BN_TIMING_GUARD_US) and into
+# host/beaconnav/protocol/constants.py as <GROUP>_<NAME> (e.g. TIMING_GUARD_US), with each doc
+# line, and tabulated in protocol/README.md. Every name ends in its unit. Code never repeats a
+# value from here: it uses the generated symbol (tests/protocol/test_no_hand_copies.py looks).
+#
+# Not in the fingerprint. The fingerprint protects the meaning of bytes between the robot board
+# and the host, which is all it is ever compared across (STATUS); beacons never send it. None of
+# these values changes how a host decodes a frame: they are behaviour (when to ping, how long to
+# listen, which c(T)), and a board and host built from different values still read each other's
+# bytes correctly. Behaviour is pinned by the firmware and host tests instead. The meaning of
+# wire values (enums such as LOG_LEVEL, flag bits) is in the fingerprint.
+#
+# `derived` values are computed by the generator (protocol/gen/derived.py) from the ones above,
+# with the same integer arithmetic as the firmware; the firmware recomputes them as constexpr and
+# a static_assert plus a native test pin that both agree.
+constants:
+  timing:
+    beacon_burst_latency_us:
+      value: 800
+      doc: Beacon RX_DR interrupt to the rising edge of the SRF04 TRIG pulse. Fixed by a timer
+        compare on the beacon, long enough to read the payload over SPI and check the id.
+    trigger_pulse_us:
+      value: 10
+      doc: SRF04 TRIG pulse width (datasheet minimum 10 us); the burst starts on the falling edge.
+    radio_tx_settle_us:
+      value: 130
+      doc: nRF24L01+ standby-II to TX settling (datasheet Tstby2a, PLL lock) before the first bit
+        goes on air; part of the TX allowance.
+    tx_allowance_us:
+      value: 500
+      doc: Time the robot allows from handing PING to the radio to its TX_DS interrupt in the
+        minimum cycle (radio_tx_settle_us + about 100 us of PING on air at 1 Mbit/s + margin).
+    capture_margin_us:
+      value: 1000
+      doc: Added to the capture window for the SRF04's internal delays and calibration offsets.
+    capture_settle_us:
+      value: 100
+      doc: Wait after the capture window closes before deciding, so an edge latched just inside
+        the window by the capture interrupt is already queued.
+    guard_us:
+      value: 10000
+      doc: Quiet time after a capture window before the next ping, so reverberation from the
+        previous burst (a few metres of room echo) has died out.
+    receiver_trigger_interval_us:
+      value: 50000
+      doc: Shortest time between two triggers of the robot's SRF04 receiver. Devantech's SRF04
+        documentation asks for at least 50 ms between triggers (the module times out after ~36 ms
+        when it hears nothing, and ignores triggers until then); the robot never pings faster.
+    default_slot_us:
+      value: 50000
+      doc: Time per ping when CONFIG.slot_us is 0. Must be at least derived min_cycle_us (the
+        generator refuses a spec where it is not); eight beacons in round robin at this slot give
+        1e6 / (8 * default_slot_us) fixes per beacon per second.
+    slot_min_us:
+      value: 5000
+      doc: Shortest CONFIG.slot_us a board accepts (a slot below the minimum cycle is accepted
+        and stretched to it).
+    slot_max_us:
+      value: 65000
+      doc: Longest CONFIG.slot_us a board accepts (fits the u16 field with room to spare).
+  sound:
+    speed_0c_mm_per_s:
+      value: 331300
+      doc: "Speed of sound in dry air at 0 C. c(T) = speed_0c * sqrt(1 + T / zero_celsius), about
+        +0.6 m/s per degree near room temperature."
+    zero_celsius_cC:
+      value: 27315
+      doc: 0 C in kelvin, in hundredths of a degree (273.15 K), the T0 of c(T).
+    design_temperature_cC:
+      value: -1000
+      doc: Coldest (slowest-sound) temperature the ping cycle is planned for. The minimum cycle
+        sizes its capture window at c(design temperature), so the ranging rate does not change
+        with the measured temperature; below it the cycle stretches.
+    default_temperature_cC:
+      value: 2000
+      doc: Temperature for c(T) when the robot has neither a sensor reading nor a host override.
+    temperature_min_cC:
+      value: -4000
+      doc: Lowest temperature c(T) is evaluated at (lower readings are clamped) and lowest
+        CONFIG.temperature_override_cC accepted.
+    temperature_max_cC:
+      value: 8500
+      doc: Highest temperature c(T) is evaluated at (higher readings are clamped) and highest
+        CONFIG.temperature_override_cC accepted.
+  range:
+    capture_max_mm:
+      value: 6000
+      doc: Longest range the robot listens for. Sets the capture window and the default gate
+        (a longer one is a TOO_FAR timeout), so it is also the longest range a host ever
+        receives (the localiser's z_max).
+    coverage_default_mm:
+      value: 3000
+      doc: Default planned coverage radius of one beacon for placement and deployment files
+        (the SRF04's reliable range per Devantech, see docs/placement.md). A deployment may set
+        its own; the board never reports a range beyond capture_max_mm whatever it says.
+  link:
+    host_baud:
+      value: 115200
+      doc: UART baud rate of the robot board's USB host link and of the beacon's FTDI header.
+  analog:
+    bandgap_nominal_mV:
+      value: 1100
+      doc: The ATmega's internal bandgap reference, nominal. The boards measure AVCC against it
+        (AVCC = bandgap * 1024 / counts) for the TMP36 and the beacon's supply divider; a board
+        whose own bandgap was measured stores it (CALIBRATION.bandgap_mV), otherwise this.
+    bandgap_min_mV:
+      value: 1000
+      doc: Lowest bandgap voltage the ATmega328P/1280/2560 datasheets allow, and the lowest
+        CALIBRATION.bandgap_mV accepted.
+    bandgap_max_mV:
+      value: 1200
+      doc: Highest bandgap voltage the datasheets allow, and the highest
+        CALIBRATION.bandgap_mV accepted.
 
 radio:
-  # nRF24L01+ payloads: hardware CRC-16 on, fixed payload width 32 is NOT assumed; dynamic
-  # payloads, no auto-ack for PING (a retried PING would start the clock late by 250 us steps).
+  # nRF24L01+ payloads: hardware CRC-16 on, auto-ack off on every pipe (a retried PING would start
+  # the clock late by 250 us steps), static payloads: each payload is sent zero padded to the
+  # longest radio message's length (firmware/boards/bn_board_config.h BN_RADIO_PAYLOAD_WIDTH).
   max_payload: 32
   messages:
     PING:
@@ -128,7 +220,7 @@ host_link:
       direction: robot_to_host
       doc: A short human-readable message.
       fields:
-        - {name: level, type: u8, doc: "0 debug, 1 info, 2 warning, 3 error"}
+        - {name: level, type: u8, doc: "LOG_LEVEL value"}
         - {name: text, type: str, max_len: 48}
     ACK:
       id: 0x06
@@ -145,8 +237,8 @@ host_link:
       fields:
         - {name: token, type: u16}
         - {name: action, type: u8, doc: "0 apply, 1 apply and start, 2 stop, 3 send STATUS"}
-        - {name: temperature_override_cC, type: i16, doc: "-32768 = measure (no override); else -4000..8500"}
-        - {name: slot_us, type: u16, doc: "time per ping, 0 = default; else 5000..65000. A slot shorter than the board's minimum cycle (30.86 ms at -10 C for 6 m, see timing slot_us) is stretched to it"}
+        - {name: temperature_override_cC, type: i16, doc: "-32768 = measure (no override); else constants sound temperature_min_cC..temperature_max_cC"}
+        - {name: slot_us, type: u16, doc: "time per ping, 0 = default (constants timing default_slot_us); else slot_min_us..slot_max_us. A slot shorter than the board's minimum cycle (constants timing min_cycle_us, derived; never below the SRF04 trigger interval) is stretched to it"}
         - {name: beacon_ids, type: u8, count: 8, doc: "round-robin order; 0 = unused slot"}
     BEACON_CONFIG:
       id: 0x11
@@ -155,7 +247,23 @@ host_link:
       fields:
         - {name: token, type: u16}
         - {name: beacon_id, type: u8, doc: 1..254}
-        - {name: latency_trim_us, type: i16, doc: "per-unit trim of the burst latency, -200..200"}
+        - {name: latency_trim_us, type: i16, doc: "per-unit trim of the burst latency, -500..500 (the burst then leaves 300..1300 us after the PING's RX_DR)"}
+    CALIBRATION:
+      id: 0x12
+      direction: host_to_robot
+      doc: The robot's range calibration, gates and ADC reference, as `beaconnav calibrate` fits
+        them. Checked whole, applied and stored in EEPROM whole, then ACKed (BAD_VALUE names the
+        first offending field; nothing changes then).
+      fields:
+        - {name: token, type: u16}
+        - {name: offset_us, type: i32, frac_bits: 4, doc: "time-of-flight offset subtracted before conversion, -10000..10000"}
+        - {name: scale, type: u32, frac_bits: 16, doc: "range = c(T) * (tof - offset) * scale; 0.5..2.0"}
+        - {name: min_range_mm, type: u16, doc: "shorter ranges are rejected; below max_range_mm"}
+        - {name: max_range_mm, type: u16, doc: "longer ranges are rejected"}
+        - {name: max_jitter_mm, type: u16, doc: "0 = no jitter gate"}
+        - {name: max_speed_mm_per_s, type: u16, doc: "the jitter allowance grows by this per second"}
+        - {name: median_window, type: u8, doc: "1 = off, else 3 or 5"}
+        - {name: bandgap_mV, type: u16, doc: "this board's 1.1 V bandgap, for AVCC (TMP36); constants analog bandgap_min_mV..bandgap_max_mV"}
 
   bitfields:
     RANGE_FLAGS:
@@ -182,6 +290,11 @@ host_link:
       BAD_LENGTH: 1
       BAD_VALUE: 2
       UNSUPPORTED: 3
+    LOG_LEVEL:
+      DEBUG: 0
+      INFO: 1
+      WARNING: 2
+      ERROR: 3
 
 can:
   # Classic CAN, 11-bit identifiers: id = base_id + offset. A message that does not fit one

@@ -48,6 +48,11 @@ host_link:
   BEACON_CONFIG:
     - name: beacon_config_id_12_trim_minus_15
       fields: {token: 9, beacon_id: 12, latency_trim_us: -15}
+  CALIBRATION:
+    - name: calibration_fitted_offset_and_scale
+      fields: {token: 77, offset_us: -37.5625, scale: 1.0041046142578125, min_range_mm: 100, max_range_mm: 6000, max_jitter_mm: 0, max_speed_mm_per_s: 2000, median_window: 1, bandgap_mV: 1087}
+    - name: calibration_negative_extremes
+      fields: {token: 65535, offset_us: -10000.0, scale: 0.5, min_range_mm: 0, max_range_mm: 65535, max_jitter_mm: 65535, max_speed_mm_per_s: 65535, median_window: 5, bandgap_mV: 1000}
 radio:
   PING:
     - name: ping_beacon_3

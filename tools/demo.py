@@ -1,25 +1,36 @@
-"""`make demo`: the main job on the bundled office example, end to end.
+"""`make demo`: the main job on the bundled office example, end to end, into out/demo/.
 
-1. plan where 8 beacons go for the robot's route (`beaconnav place --algorithm exact`: a
-   certified optimum of the placement paper's objective; 8 is what one robot board's CONFIG
+1. plan where 8 beacons go for the robot's route (`beaconnav place`, its default objective:
+   the robot's predicted worst position error along the route, with no stretch of route
+   longer than 3 m unheard even with any one beacon dead, decided by the blind-stretch MILP;
+   8 is what one robot board's CONFIG
    schedule holds) and picture the coverage classes along the route (`beaconnav evaluate`);
-2. simulate the robot driving the route with noisy odometry and ranges, one dead beacon and
-   outliers, written as the real host-link byte stream the robot board would send
-   (`beaconnav simulate`);
-3. localise from that byte stream with the particle filter (`beaconnav localize`);
-4. score the estimate against the truth and the posterior Cramer-Rao bound (`beaconnav score`).
+2. write the deployment sheet an installer carries (`beaconnav sheet`: sheet.html, sheet.pdf,
+   beacons.csv);
+3. three simulated runs of the robot driving the route (seeds 1-3) with noisy odometry and
+   ranges, one dead beacon and outliers, each written as the host-link byte stream the robot
+   board would send (`beaconnav simulate`), localised from those bytes with the particle
+   filter (`beaconnav localize`) and scored against the truth and the posterior Cramer-Rao
+   bound (`beaconnav score`);
+4. the error at each waypoint over the three runs, as in the placement paper's Fig. 8, and a
+   summary.md with the numbers and what each file is.
 
-Everything lands in demo-out/ (deployment.yaml, coverage.png, run.bin, poses.jsonl + PNG,
-score.png, score.json).
+``--docs`` also refreshes the README's pictures in docs/images/ from this run (a browser
+screenshot of sheet.html, the PDF's first page, the coverage, trajectory and waypoint plots).
 """
 
 from __future__ import annotations
 
+import argparse
+import csv
 import json
 import math
+import shutil
+import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -27,7 +38,10 @@ from beaconnav.cli import main as beaconnav
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "office"
-OUT = ROOT / "demo-out"
+OUT = ROOT / "out" / "demo"
+DOCS_IMAGES = ROOT / "docs" / "images"
+SEEDS = (1, 2, 3)
+DEAD_BEACON = 3
 
 
 def step(title: str, argv: list[str]) -> None:
@@ -39,15 +53,183 @@ def step(title: str, argv: list[str]) -> None:
     print(f"   ({time.perf_counter() - started:.1f} s)", flush=True)
 
 
-def main() -> int:
-    OUT.mkdir(exist_ok=True)
+def relative(path: Path) -> str:
+    try:
+        return str(path.relative_to(ROOT))
+    except ValueError:
+        return str(path)
+
+
+def waypoint_plot(path: Path, scores: dict[int, dict[str, Any]], labels: list[str]) -> None:
+    """Error at each waypoint, one bar per run (the placement paper's Fig. 8)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    figure, axes = plt.subplots(figsize=(8, 3.6), dpi=110)
+    width = 0.8 / len(scores)
+    for offset, (seed, score) in enumerate(sorted(scores.items())):
+        indices = [w["waypoint"] for w in score["waypoints"] if w["error_m"] is not None]
+        errors = [w["error_m"] for w in score["waypoints"] if w["error_m"] is not None]
+        axes.bar(
+            [i + (offset - (len(scores) - 1) / 2) * width for i in indices],
+            errors,
+            width=width,
+            label=f"run {seed}",
+        )
+    axes.set_xticks(range(len(labels)), labels, fontsize=8)
+    axes.set_xlabel("waypoint")
+    axes.set_ylabel("error (m)")
+    axes.set_title(
+        "Error at each waypoint: distance from the waypoint to where the robot believed it was",
+        fontsize=9,
+    )
+    axes.legend(fontsize=8)
+    axes.grid(axis="y", color="0.9")
+    figure.tight_layout()
+    figure.savefig(path)
+    plt.close(figure)
+
+
+def worst_loss_text(totals: dict[str, Any]) -> str:
+    worst = (totals.get("route") or {}).get("worst_single_beacon_loss")
+    if worst is None:
+        return "worst single-beacon loss: n/a"
+    route = totals["route"]
+    return (
+        f"losing beacon {worst['beacon_id']} would hurt most: {worst['longest_blind_m']:.1f} m "
+        f"unheard (now {route['longest_blind_m']:.1f} m), predicted worst error "
+        f"{100 * worst['predicted_worst_error_m']:.1f} cm "
+        f"(now {100 * route['predicted_worst_error_m']:.1f} cm)"
+    )
+
+
+def route_text(score: dict[str, Any]) -> str:
+    route = score.get("route")
+    if route is None:
+        return f"placement paper's objective: utility {score['utility']:.3f}"
+    return (
+        f"route objective: predicted worst error {100 * route['worst_m']:.1f} cm, "
+        f"longest stretch without a range {route['longest_blind_m']:.2f} m"
+    )
+
+
+def summary_text(
+    deployment: dict[str, Any], scores: dict[int, dict[str, Any]], totals: dict[str, Any]
+) -> str:
+    fractions = deployment["score"]["class_fractions"]
+    lines = [
+        "# beaconnav demo: the office example",
+        "",
+        "Made by `make demo` (tools/demo.py). Everything here is regenerated on every run.",
+        "",
+        "## Headline numbers",
+        "",
+        f"- route heard by at least one beacon: {100 * (1 - fractions['0']):.1f} %, well-seen "
+        f"{100 * fractions['well_seen']:.1f} % (8 beacons, "
+        + route_text(deployment["score"])
+        + ")",
+    ]
+    rmse = sorted(score["rmse_m"] for score in scores.values())
+    lines.append(
+        f"- localisation RMSE over {len(scores)} simulated runs (beacon {DEAD_BEACON} dead, "
+        f"5 % outliers, 5 % NLOS): {', '.join(f'{value:.2f}' for value in rmse)} m"
+    )
+    ratios = [s["error_over_pcrb"] for s in scores.values() if s.get("error_over_pcrb")]
+    if ratios:
+        lines.append(
+            "- RMSE over the posterior Cramer-Rao bound: "
+            + ", ".join(f"{value:.2f}" for value in sorted(ratios))
+        )
+    lines.append(f"- {worst_loss_text(totals)} (re-evaluated without each beacon)")
+    bound = (totals.get("route") or {}).get("predicted_error_m")
+    if bound is not None:
+        lines.append(
+            f"- predicted RMS position error along the route (placement's route model): median "
+            f"{100 * bound['median']:.1f} cm, 95 % {100 * bound['p95']:.1f} cm"
+        )
+    lines += [
+        "",
+        "## Files",
+        "",
+        "| file | what |",
+        "| --- | --- |",
+        "| `deployment.yaml` | the 8 beacons (`beaconnav place`) |",
+        "| `sheet.html`, `sheet.pdf` | the deployment sheet (`beaconnav sheet`) |",
+        "| `beacons.csv` | the sheet's beacon table |",
+        "| `sheet.json` | the sheet's totals (`beaconnav sheet --json-out`) |",
+        "| `coverage.png` | coverage class along the route (`beaconnav evaluate`) |",
+        "| `trajectory.png` | run 1: truth and estimate, error and bound over time |",
+        "| `waypoint-errors.png` | error at each waypoint, runs 1-3 (paper's Fig. 8) |",
+        "| `runs/run-N.bin` | run N as the robot board's host-link bytes (`beaconnav simulate`) |",
+        "| `runs/truth-N.jsonl`, `runs/poses-N.jsonl` | true and estimated poses of run N |",
+        "| `runs/score-N.json` | run N's scores (`beaconnav score`) |",
+        "",
+        "## Error at each waypoint (m)",
+        "",
+        "| waypoint | " + " | ".join(f"run {seed}" for seed in sorted(scores)) + " |",
+        "| --- |" + " --- |" * len(scores),
+    ]
+    count = max(len(score["waypoints"]) for score in scores.values())
+    for index in range(count):
+        cells = []
+        for seed in sorted(scores):
+            waypoints = scores[seed]["waypoints"]
+            error = waypoints[index]["error_m"] if index < len(waypoints) else None
+            cells.append("–" if error is None else f"{error:.2f}")
+        lines.append(f"| {index} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def refresh_docs_images() -> None:
+    """README pictures from this run: a browser screenshot, the PDF's first page, plots."""
+    from playwright.sync_api import sync_playwright
+
+    DOCS_IMAGES.mkdir(parents=True, exist_ok=True)
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(
+            executable_path="/usr/bin/chromium", args=["--no-sandbox"]
+        )
+        page = browser.new_page(viewport={"width": 1100, "height": 1400})
+        page.goto((OUT / "sheet.html").as_uri(), wait_until="load")
+        page.screenshot(path=str(DOCS_IMAGES / "sheet.png"), full_page=False)
+        browser.close()
+    subprocess.run(
+        [
+            "pdftoppm",
+            "-r",
+            "80",
+            "-png",
+            "-f",
+            "1",
+            "-l",
+            "2",
+            str(OUT / "sheet.pdf"),
+            str(DOCS_IMAGES / "sheet-pdf"),
+        ],
+        check=True,
+    )
+    for name in ("coverage.png", "trajectory.png", "waypoint-errors.png"):
+        shutil.copyfile(OUT / name, DOCS_IMAGES / name)
+    print(f"demo: refreshed {relative(DOCS_IMAGES)}/")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--docs", action="store_true", help="also refresh docs/images/")
+    args = parser.parse_args(argv)
+    started = time.perf_counter()
+    runs = OUT / "runs"
+    runs.mkdir(parents=True, exist_ok=True)
     floor, route = EXAMPLE / "office.yaml", EXAMPLE / "office-route.yaml"
-    deployment, run, truth = OUT / "deployment.yaml", OUT / "run.bin", OUT / "truth.jsonl"
-    poses, scores = OUT / "poses.jsonl", OUT / "score.json"
+    deployment = OUT / "deployment.yaml"
     step(
-        "1. place 8 beacons for the route (exact: optimum proven, bound and gap in the file)",
-        f"place --map {floor} --path {route} --beacons 8 --algorithm exact --seed 1"
-        f" --time-limit 60 --no-progress --out {deployment}".split(),
+        "1. place 8 beacons for the route (predicted error along it; no blind stretch > 3 m, "
+        "even with any one beacon dead)",
+        f"place --map {floor} --path {route} --beacons 8 --algorithm exact --max-blind-m 3"
+        " --robust 1 --seed 1"
+        f" --out {deployment}".split(),
     )
     step(
         "   coverage classes along the route",
@@ -55,10 +237,9 @@ def main() -> int:
         f" --png {OUT / 'coverage.png'}".split(),
     )
     step(
-        "2. simulate the run: 1 cm range jitter, 5% outliers, 5% NLOS, beacon 3 dead",
-        f"simulate --map {floor} --path {route} --deployment {deployment} --seed 1"
-        f" --jitter-mm 10 --outlier-prob 0.05 --nlos-prob 0.05 --dead-beacon 3"
-        f" --out {run} --truth {truth}".split(),
+        "2. the deployment sheet: plan, beacon table, tape distances, flash commands, totals",
+        f"sheet --deployment {deployment} --map {floor} --path {route} --out {OUT}"
+        f" --json-out {OUT / 'sheet.json'}".split(),
     )
     # The robot starts docked at the route's first waypoint facing the second, as a real one
     # would know; global initialisation also works but takes longer where the start is poorly
@@ -66,19 +247,49 @@ def main() -> int:
     waypoints = yaml.safe_load(route.read_text(encoding="utf-8"))["waypoints"]
     (x0, y0), (x1, y1) = ((w["x"], w["y"]) for w in waypoints[:2])
     initial_pose = f"{x0},{y0},{math.degrees(math.atan2(y1 - y0, x1 - x0)):.1f}"
-    step(
-        "3. localise from the raw byte stream (particle filter, 5000 particles, docked start)",
-        f"localize --deployment {deployment} --map {floor} --replay {run}"
-        f" --initial-pose {initial_pose} --seed 1 --out {poses} --plot".split(),
+    scores: dict[int, dict[str, Any]] = {}
+    for seed in SEEDS:
+        run, truth = runs / f"run-{seed}.bin", runs / f"truth-{seed}.jsonl"
+        poses, score = runs / f"poses-{seed}.jsonl", runs / f"score-{seed}.json"
+        step(
+            f"3.{seed} simulate run {seed}: 1 cm range jitter, 5% outliers, 5% NLOS, "
+            f"beacon {DEAD_BEACON} dead",
+            f"simulate --map {floor} --path {route} --deployment {deployment} --seed {seed}"
+            f" --jitter-mm 10 --outlier-prob 0.05 --nlos-prob 0.05 --dead-beacon {DEAD_BEACON}"
+            f" --out {run} --truth {truth}".split(),
+        )
+        step(
+            f"    localise run {seed} from its raw byte stream (particle filter, docked start)",
+            f"localize --deployment {deployment} --map {floor} --replay {run}"
+            f" --initial-pose {initial_pose} --seed {seed} --out {poses}".split(),
+        )
+        png = OUT / "trajectory.png" if seed == SEEDS[0] else runs / f"score-{seed}.png"
+        step(
+            f"    score run {seed} against the truth and the posterior Cramer-Rao bound",
+            f"score --truth {truth} --poses {poses} --deployment {deployment} --map {floor}"
+            f" --png {png} --json-out {score}".split(),
+        )
+        scores[seed] = json.loads(score.read_text(encoding="utf-8"))
+    labels = [str(index) for index in range(len(waypoints))]
+    waypoint_plot(OUT / "waypoint-errors.png", scores, labels)
+    placed = yaml.safe_load(deployment.read_text(encoding="utf-8"))
+    totals = json.loads((OUT / "sheet.json").read_text(encoding="utf-8"))
+    (OUT / "summary.md").write_text(summary_text(placed, scores, totals), encoding="utf-8")
+    if args.docs:
+        refresh_docs_images()
+    with (OUT / "beacons.csv").open(encoding="utf-8") as handle:
+        beacon_count = sum(1 for _ in csv.DictReader(handle))
+    fractions = placed["score"]["class_fractions"]
+    rmse = [scores[seed]["rmse_m"] for seed in SEEDS]
+    print(f"\ndemo: done in {time.perf_counter() - started:.0f} s; files in {relative(OUT)}/:")
+    for name in ("sheet.html", "sheet.pdf", "summary.md", "waypoint-errors.png"):
+        print(f"  {relative(OUT / name)}")
+    print(
+        f"demo: {beacon_count} beacons hear {100 * (1 - fractions['0']):.1f} % of the route "
+        f"(well-seen {100 * fractions['well_seen']:.1f} %); localisation RMSE "
+        f"{min(rmse):.2f}-{max(rmse):.2f} m over {len(rmse)} runs; "
+        f"{worst_loss_text(totals)}"
     )
-    step(
-        "4. score against the truth and the posterior Cramer-Rao bound",
-        f"score --truth {truth} --poses {poses} --deployment {deployment} --map {floor}"
-        f" --png {OUT / 'score.png'} --json {scores}".split(),
-    )
-    result = json.loads(scores.read_text(encoding="utf-8"))
-    print("\ndemo: outputs in demo-out/:", ", ".join(sorted(p.name for p in OUT.iterdir())))
-    print("demo: score", json.dumps({k: result[k] for k in list(result)[:6]}))
     return 0
 
 

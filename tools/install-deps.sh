@@ -4,13 +4,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-APT_PACKAGES=(
-  gcc-avr avr-libc binutils-avr arduino-core-avr   # AVR images (make firmware)
-  cmake g++ libgtest-dev nlohmann-json3-dev         # native firmware tests
-  clang clang-format                               # fuzzing (libFuzzer) and style
-  simavr libsimavr-dev libelf-dev                  # firmware-in-the-loop
-  socat                                            # serial ptys for ingest tests
-)
+# The Debian packages come from the one tool table, tools/tools.txt (column 2). awk, not Python:
+# on a fresh machine python3 itself may be one of the missing packages.
+mapfile -t APT_PACKAGES < <(awk '!/^[[:space:]]*(#|$)/ && !seen[$2]++ { print $2 }' tools/tools.txt)
+if ((${#APT_PACKAGES[@]} == 0)); then
+  echo "install-deps: error: tools/tools.txt lists no packages" >&2
+  exit 1
+fi
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
@@ -35,3 +35,5 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   .venv/bin/python -m pip install -q -c requirements-lock.txt -e ".[dev]"
   echo "$want" > "$stamp"
 fi
+# Up to date now, also when only tools/tools.txt changed: make compares the stamp's time.
+touch "$stamp"

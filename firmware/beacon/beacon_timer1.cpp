@@ -7,6 +7,7 @@
 #include "beacon/pins.h"
 #include "../boards/bn_tick_clock.h"
 #include "bn_protocol.h"
+#include "irq_latch/bn_irq_latch.h"
 
 // The timer hardware fixes these pins; pins.h must say the same.
 static_assert(BN_PIN_NRF24_IRQ == 8, "radio IRQ must be on ICP1 (PB0, Arduino pin 8)");
@@ -19,9 +20,7 @@ const uint16_t kTicksPerUs = 2;
 const uint16_t kPulseTicks = static_cast<uint16_t>(BN_TIMING_TRIGGER_PULSE_US * kTicksPerUs);
 
 volatile uint32_t g_overflows;  // Timer 1 overflows: one per 65536 ticks (32.768 ms)
-volatile uint32_t g_irq_us;
-volatile uint8_t g_irq_frac_q4;
-volatile bool g_irq_pending;
+bn::IrqLatch g_irq;             // the radio IRQ's captured falling edge
 volatile bool g_burst_pending;  // from schedule_burst() until TRIG has fallen
 volatile bool g_trig_high;
 
@@ -39,13 +38,12 @@ ISR(TIMER1_OVF_vect) {
 
 ISR(TIMER1_CAPT_vect) {
   const uint16_t ticks = ICR1;
-  if (g_irq_pending) {
+  if (g_irq.pending_locked()) {
     return;  // the older edge is still unclaimed; Rf24Radio counts the missing stamp
   }
   uint8_t frac_q4 = 0;
-  g_irq_us = ticks_to_us_locked(ticks, &frac_q4);
-  g_irq_frac_q4 = frac_q4;
-  g_irq_pending = true;
+  const uint32_t us = ticks_to_us_locked(ticks, &frac_q4);
+  g_irq.offer_locked(us, frac_q4);
 }
 
 ISR(TIMER1_COMPA_vect) {
@@ -85,7 +83,7 @@ void Timer1::begin() {
     TCCR1B = static_cast<uint8_t>(_BV(ICNC1) | _BV(CS11));
     TCNT1 = 0;
     g_overflows = 0;
-    g_irq_pending = false;
+    g_irq.discard_locked();
     g_burst_pending = false;
     g_trig_high = false;
     TIFR1 = static_cast<uint8_t>(_BV(ICF1) | _BV(TOV1) | _BV(OCF1A));
@@ -123,24 +121,19 @@ bool Timer1::schedule_burst(uint32_t trigger_at_us) {
 bool Timer1::take(uint32_t* irq_us, uint8_t* frac_q4) {
   bool taken = false;
   ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-    if (g_irq_pending) {
-      *irq_us = g_irq_us;
-      *frac_q4 = g_irq_frac_q4;
-      g_irq_pending = false;
-      taken = true;
-    }
+    taken = g_irq.take_locked(irq_us, frac_q4);
   }
   return taken;
 }
 
 void Timer1::discard() {
   ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-    g_irq_pending = false;
+    g_irq.discard_locked();
   }
 }
 
 bool Timer1::irq_pending_locked() {
-  return g_irq_pending;
+  return g_irq.pending_locked();
 }
 
 }  // namespace bn_beacon

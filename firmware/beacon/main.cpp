@@ -5,11 +5,13 @@
 #include <Arduino.h>
 
 #include "../boards/bn_avr_adapters.h"
+#include "../boards/bn_avr_analog.h"
 #include "../boards/bn_board_config.h"
 #include "../boards/bn_reset_cause.h"
 #include "../boards/bn_rf24_radio.h"
 #include "beacon/pins.h"
 #include "beacon_timer1.h"
+#include "bn_analog.h"
 #include "bn_beacon_node.h"
 #include "bn_config_store.h"
 #include "bn_host_link.h"
@@ -20,16 +22,26 @@
 
 namespace {
 
-// AVCC (the regulated 5 V) is the ADC reference; the divider scales RAW into 0..5 V.
+// RAW through the divider, read against AVCC, with AVCC measured against the bandgap: once RAW
+// sags below the regulator's dropout AVCC sags with it, and a reading against an assumed 5.000 V
+// would report the failing battery as healthy (tests/firmware/test_analog). A beacon stores no
+// bandgap of its own (BEACON_CONFIG has no field for it), so bandgap_mV is the nominal 1.1 V:
+// within the datasheet's +-9 %, enough to tell a fresh battery from a flat one.
+// About 3 ms (bandgap settling plus 2 x 9 conversions); BeaconNode calls it only after a SYNC,
+// at least a slot before this beacon's next PING.
 class DividerSupply final : public bn::SupplyMonitor {
  public:
+  explicit DividerSupply(const bn::StoredConfig& config) : config_(config) {}
   uint16_t supply_mV() override {
-    const uint32_t adc = static_cast<uint32_t>(analogRead(BN_PIN_SUPPLY_ADC));
-    const uint32_t adc_mV = adc * 5000u / 1024u;
-    return static_cast<uint16_t>(adc_mV *
-                                 (BN_SUPPLY_DIVIDER_TOP_OHM + BN_SUPPLY_DIVIDER_BOTTOM_OHM) /
-                                 BN_SUPPLY_DIVIDER_BOTTOM_OHM);
+    const uint8_t samples = 8;
+    const uint16_t avcc_mV = bn::avcc_mV_from_bandgap(bn_board::bandgap_counts_sum(samples),
+                                                      samples, config_.bandgap_mV);
+    return bn::divider_source_mV(bn_board::pin_counts_sum(BN_PIN_SUPPLY_ADC, samples), samples,
+                                 avcc_mV, BN_SUPPLY_DIVIDER_TOP_OHM, BN_SUPPLY_DIVIDER_BOTTOM_OHM);
   }
+
+ private:
+  const bn::StoredConfig& config_;
 };
 
 // SYNC.status bits (protocol/spec.yaml): bit1 brown-out reset seen, bit2 watchdog reset seen.
@@ -48,13 +60,13 @@ bn_beacon::Timer1 g_timer;
 bn_board::Rf24Radio g_radio(BN_PIN_NRF24_CE, BN_PIN_NRF24_CSN, BN_PIN_NRF24_IRQ, g_timer);
 bn_board::IdlePower g_power(g_timer);
 bn_board::AvrWatchdog g_watchdog;
-DividerSupply g_supply;
+bn::StoredConfig g_config;
+DividerSupply g_supply(g_config);
 bn::BeaconNode g_node(g_timer, g_radio, g_timer, g_power, g_supply, g_watchdog);
 bn_board::SerialLink g_serial(Serial);
 bn::HostLink g_host(g_serial, nullptr, 0, bn::HostLink::kAcceptsBeaconConfig);
 bn_board::EepromStorage g_eeprom;
 bn::ConfigStore g_store(g_eeprom, 0);
-bn::StoredConfig g_config;
 uint8_t g_reset_status = 0;
 
 bn::BeaconNodeConfig node_config() {
@@ -111,7 +123,8 @@ void handle_host() {
       g_host.ack_request(BN_ACK_RESULT_OK);
     } else {
       g_host.ack_request(BN_ACK_RESULT_BAD_VALUE);  // no field to blame: field_index 255
-      g_host.send_log(3, "BEACON_CONFIG not saved: EEPROM write failed");
+      g_host.send_log(BN_LOG_LEVEL_ERROR,
+                      BN_FLASH_TEXT("BEACON_CONFIG not saved: EEPROM write failed"));
     }
   }
 }
@@ -125,7 +138,7 @@ void setup() {
   // LED on = the nRF24 did not answer on SPI; the beacon still runs so a loose wire that
   // reconnects is picked up after the next watchdog reset.
   digitalWrite(BN_PIN_STATUS_LED, radio_ok ? LOW : HIGH);
-  g_serial.begin(BN_HOST_LINK_BAUD);
+  g_serial.begin(BN_LINK_HOST_BAUD);
   g_reset_status = sync_status_from_reset(bn_board::reset_cause());
   g_store.load(bn::default_stored_config(BEACON_ID), &g_config);
   adopt_build_time_id();

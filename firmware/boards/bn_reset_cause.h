@@ -17,6 +17,15 @@ uint8_t reset_cause();
 void watchdog_begin_500ms();
 void watchdog_kick();
 
+// Shared with bn_early_init.cpp's .init3 routine; not for the cores.
+namespace early {
+// Written by the watchdog interrupt just before the watchdog resets the chip. A random power-on
+// RAM pattern matches this 32-bit value with probability 2^-32.
+const uint32_t kWatchdogMarker = 0x57444F47UL;  // "WDOG"
+extern uint8_t g_reset_cause;                   // MCUSR's cause bits (.noinit)
+extern volatile uint32_t g_watchdog_marker;     // kWatchdogMarker after a WDT interrupt (.noinit)
+}  // namespace early
+
 }  // namespace bn_board
 
 #endif  // BN_RESET_CAUSE_H

@@ -8,9 +8,23 @@
 namespace bn_board {
 
 namespace {
-const uint8_t kAddress[5] = {BN_RADIO_ADDRESS[0], BN_RADIO_ADDRESS[1], BN_RADIO_ADDRESS[2],
-                             BN_RADIO_ADDRESS[3], BN_RADIO_ADDRESS[4]};
+const uint8_t kAddress[5] = {BN_RADIO_ADDRESS_BYTES};
 const uint8_t kIrqEvents = RF24_RX_DR | RF24_TX_DS | RF24_TX_DF;
+
+// The radio messages' own length by type byte: every payload is on air at the fixed width
+// (zero padded), and the protocol's unpack functions take the exact length.
+uint8_t radio_message_len(uint8_t type) {
+  switch (type) {
+    case BN_TYPE_PING:
+      return BN_PING_PAYLOAD_LEN;
+    case BN_TYPE_SYNC:
+      return BN_SYNC_PAYLOAD_LEN;
+    case BN_TYPE_BROADCAST:
+      return BN_BROADCAST_PAYLOAD_LEN;
+    default:
+      return BN_RADIO_PAYLOAD_WIDTH;  // unknown: the core's unpack refuses it
+  }
+}
 
 void bump(uint16_t* counter) {
   if (*counter < 0xFFFFu) ++*counter;
@@ -42,15 +56,15 @@ bool Rf24Radio::begin() {
   radio_.setDataRate(BN_RADIO_DATA_RATE);
   radio_.setPALevel(BN_RADIO_PA_LEVEL);
   radio_.setCRCLength(RF24_CRC_16);
-  // Dynamic payload lengths need auto-ack enabled on the pipe (nRF24L01+ datasheet, DYNPD), so
-  // auto-ack stays on and every payload is sent with the NO_ACK flag instead (EN_DYN_ACK): the
-  // receiver sends no ACK, the sender waits for none and never retransmits, and TX_DS fires once,
-  // right after the single transmission, at a fixed delay from the payload's end on air (the
-  // timing contract in protocol/README.md). Zero retries in case a payload ever goes without it.
-  radio_.setAutoAck(true);
+  // ShockBurst-compatible air settings (bn_board_config.h): auto-ack off on every pipe (EN_AA
+  // = 0), no retransmits, static payloads of one width. The sender waits for no ACK whatever
+  // the chip does with the NO_ACK bit, no listener answers, and TX_DS fires once, right after
+  // the single transmission, at a fixed delay from the payload's end on air (the timing
+  // contract in protocol/README.md).
+  radio_.setAutoAck(false);
   radio_.setRetries(0, 0);
-  radio_.enableDynamicPayloads();
-  radio_.enableDynamicAck();
+  radio_.disableDynamicPayloads();
+  radio_.setPayloadSize(BN_RADIO_PAYLOAD_WIDTH);
   radio_.setAddressWidth(sizeof(kAddress));
   radio_.openWritingPipe(kAddress);
   radio_.openReadingPipe(1, kAddress);
@@ -110,19 +124,14 @@ void Rf24Radio::service() {
     // their own (the line was already low), so their arrival time is unknown: drop them.
     bool first = true;
     while (radio_.available()) {
-      const uint8_t len = radio_.getDynamicPayloadSize();
-      if (len == 0) {  // corrupt width: RF24 already flushed the FIFO
-        bump(&counters_.rx_dropped);
-        break;
-      }
+      uint8_t buffer[BN_RADIO_PAYLOAD_WIDTH];
+      radio_.read(buffer, sizeof buffer);  // the whole fixed-width payload leaves the FIFO
       if (first && stamped && !rx_ready_) {
-        radio_.read(rx_payload_, len);
-        rx_len_ = len;
+        rx_len_ = radio_message_len(buffer[0]);
+        memcpy(rx_payload_, buffer, rx_len_);
         rx_irq_us_ = irq_us;
         rx_ready_ = true;
       } else {
-        uint8_t discard[32];
-        radio_.read(discard, len);
         bump(&counters_.rx_dropped);
       }
       first = false;
@@ -132,7 +141,7 @@ void Rf24Radio::service() {
 
 bool Rf24Radio::send_no_ack(const uint8_t* payload, uint8_t len) {
   service();
-  if (tx_in_flight_ || len == 0 || len > 32) {
+  if (tx_in_flight_ || len == 0 || len > BN_RADIO_PAYLOAD_WIDTH) {
     bump(&counters_.tx_failures);
     return false;
   }
@@ -143,8 +152,9 @@ bool Rf24Radio::send_no_ack(const uint8_t* payload, uint8_t len) {
   tx_done_ = false;
   tx_in_flight_ = true;
   tx_started_us_ = micros();
-  // multicast = true: W_TX_PAYLOAD_NOACK, no ACK awaited and no retransmit (see begin()).
-  if (!radio_.writeFast(payload, len, true)) {
+  // Plain W_TX_PAYLOAD, zero padded by RF24 to the static width; with auto-ack off no ACK is
+  // awaited and nothing is retransmitted (see begin()).
+  if (!radio_.writeFast(payload, len)) {
     tx_in_flight_ = false;
     bump(&counters_.tx_failures);
     radio_.flush_tx();

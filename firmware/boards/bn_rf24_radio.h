@@ -11,6 +11,7 @@
 
 #include <RF24.h>
 
+#include "bn_board_config.h"
 #include "bn_hal.h"
 
 namespace bn_board {
@@ -49,7 +50,7 @@ class Rf24Radio final : public bn::Radio {
   const RadioCounters& counters() const { return counters_; }
 
   // A payload that has not produced TX_DS after this long is given up (the radio is reset to
-  // receive). At 1 Mbit/s a 32-byte payload is ~300 us on air.
+  // receive). At 1 Mbit/s a fixed-width payload is ~150 us on air.
   static const uint32_t kTxTimeoutUs = 5000u;
 
  private:
@@ -63,7 +64,7 @@ class Rf24Radio final : public bn::Radio {
   uint32_t tx_started_us_;  // Arduino micros(), only for the TX timeout
   uint32_t tx_done_us_;
   uint32_t rx_irq_us_;
-  uint8_t rx_payload_[32];
+  uint8_t rx_payload_[BN_RADIO_PAYLOAD_WIDTH];
   uint8_t rx_len_;
   uint8_t tx_done_frac_q4_;
   uint8_t irq_pin_;

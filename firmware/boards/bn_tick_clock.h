@@ -1,5 +1,5 @@
 // The 32-bit microsecond clock both boards build from a 16-bit timer at 2 MHz (0.5 us ticks)
-// plus a count of its overflows. Plain C++ (no AVR headers) so tests/build/test_tick_clock.py
+// plus a count of its overflows. Plain C++ (no AVR headers) so tests/boards/test_tick_clock.py
 // can check it on the host against an exact model, across the 2^32 us wrap.
 #ifndef BN_TICK_CLOCK_H
 #define BN_TICK_CLOCK_H

@@ -22,6 +22,8 @@ namespace {
 const uint16_t kConfigStoreAddress = 0;
 const uint32_t kStatusPeriodMs = 1000u;
 const uint32_t kTemperaturePeriodMs = 1000u;
+// bn_robot::read_tmp36_cC blocks for about 4 ms; with margin for the loop around it.
+const uint32_t kTemperatureReadUs = 6000u;
 
 bn_robot::Timers g_timers;
 bn_board::Rf24Radio g_radio(BN_PIN_NRF24_CE, BN_PIN_NRF24_CSN, BN_PIN_NRF24_IRQ, g_timers);
@@ -62,14 +64,17 @@ void send_status() {
   g_host.send_status(status);  // fills the fingerprint and the rx_* counters
 }
 
-void update_temperature() {
+// Returns the AVCC it measured (mV, 0 if the bandgap read 0).
+uint16_t update_temperature() {
   int16_t temperature_cC = 0;
-  g_temperature_ok = bn_robot::read_tmp36_cC(&temperature_cC);
+  uint16_t avcc_mV = 0;
+  g_temperature_ok = bn_robot::read_tmp36_cC(g_config.bandgap_mV, &temperature_cC, &avcc_mV);
   if (g_temperature_ok) {
     g_scheduler.set_measured_temperature_cC(temperature_cC);
   } else {
     g_scheduler.clear_measured_temperature();
   }
+  return avcc_mV;
 }
 
 // A CONFIG the scheduler took is kept in EEPROM, so the robot ranges the same beacons after a
@@ -86,8 +91,36 @@ void keep_schedule() {
   if (g_store.save(updated)) {
     g_config = updated;
   } else {
-    g_host.send_log(2, "config not saved: EEPROM write failed");
+    g_host.send_log(BN_LOG_LEVEL_WARNING, BN_FLASH_TEXT("config not saved: EEPROM write failed"));
   }
+}
+
+// CALIBRATION (validated whole by HostLink, not yet ACKed): stored first, then used, then ACKed,
+// so a failed EEPROM write changes nothing and the host hears that it did not take.
+void apply_calibration(const bn_calibration_t& request) {
+  bn::StoredConfig updated = g_config;
+  updated.calibration.offset_us_q4 = request.offset_us_q4;
+  updated.calibration.scale_q16 = request.scale_q16;
+  updated.gates.min_range_mm = request.min_range_mm;
+  updated.gates.max_range_mm = request.max_range_mm;
+  updated.gates.max_jitter_mm = request.max_jitter_mm;
+  updated.gates.max_speed_mm_per_s = request.max_speed_mm_per_s;
+  updated.gates.median_window = request.median_window;
+  updated.bandgap_mV = request.bandgap_mV;
+  if (!g_store.save(updated)) {
+    g_host.ack_request(BN_ACK_RESULT_BAD_VALUE);  // no field to blame: field_index 255
+    g_host.send_log(2, BN_FLASH_TEXT("CALIBRATION not saved: EEPROM write failed"));
+    return;
+  }
+  g_config = updated;
+  g_scheduler.set_calibration(g_config.calibration);
+  g_scheduler.set_gates(g_config.gates);  // valid: HostLink and the store checked them
+  // With the new bandgap, and said before the ACK so the host that asked has it: the AVCC this
+  // board computes is what a builder compares with a multimeter reading to find bandgap_mV.
+  const uint16_t avcc_mV = update_temperature();
+  const uint16_t values[] = {avcc_mV, g_config.bandgap_mV};
+  g_host.send_log_numbers(BN_LOG_LEVEL_INFO, BN_FLASH_TEXT("AVCC, bandgap (mV):"), values, 2);
+  g_host.ack_request(BN_ACK_RESULT_OK);
 }
 
 void handle_host() {
@@ -103,7 +136,7 @@ void handle_host() {
         } else {
           // The scheduler does not say which field it refused: BAD_VALUE, field_index 255.
           g_host.ack_request(BN_ACK_RESULT_BAD_VALUE);
-          g_host.send_log(2, "CONFIG refused by the scheduler");
+          g_host.send_log(BN_LOG_LEVEL_WARNING, BN_FLASH_TEXT("CONFIG refused by the scheduler"));
         }
         break;
       case bn::HostLink::kStop:
@@ -111,6 +144,9 @@ void handle_host() {
         break;
       case bn::HostLink::kStatusRequest:
         send_status();
+        break;
+      case bn::HostLink::kCalibration:
+        apply_calibration(g_host.requested_calibration());
         break;
       case bn::HostLink::kBeaconConfig:
         break;  // not accepted by this board: HostLink answered UNSUPPORTED
@@ -126,7 +162,7 @@ void setup() {
   pinMode(BN_PIN_MCP2515_CS, OUTPUT);
   digitalWrite(BN_PIN_MCP2515_CS, HIGH);
   g_timers.begin();
-  g_serial.begin(BN_HOST_LINK_BAUD);
+  g_serial.begin(BN_LINK_HOST_BAUD);
   const bool radio_ok = g_radio.begin();
 #if defined(BN_HOST_LINK_CAN) && BN_HOST_LINK_CAN
   g_can_ok = g_can_controller.begin();
@@ -141,7 +177,7 @@ void setup() {
   g_watchdog.begin();
   digitalWrite(BN_PIN_STATUS_LED, radio_ok ? HIGH : LOW);
   if (!radio_ok) {
-    g_host.send_log(3, "nRF24 not answering on SPI");
+    g_host.send_log(BN_LOG_LEVEL_ERROR, BN_FLASH_TEXT("nRF24 not answering on SPI"));
   }
   send_status();
   g_last_status_ms = millis();
@@ -153,7 +189,7 @@ void loop() {
   handle_host();
   const uint32_t now_ms = millis();
   if (now_ms - g_last_temperature_ms >= kTemperaturePeriodMs &&
-      g_scheduler.state() != bn::RobotScheduler::kCapturing) {
+      g_scheduler.idle_for_us(kTemperatureReadUs)) {
     g_last_temperature_ms = now_ms;
     update_temperature();
   }

@@ -8,6 +8,7 @@
 
 #include "../boards/bn_tick_clock.h"
 #include "bn_protocol.h"
+#include "irq_latch/bn_irq_latch.h"
 #include "robot/pins.h"
 
 // The timer hardware fixes these pins; pins.h must say the same.
@@ -19,9 +20,7 @@ static_assert(F_CPU == 16000000UL, "prescaler 8 gives 0.5 us ticks only at 16 MH
 namespace {
 
 volatile uint32_t g_overflows;  // Timer 5 overflows (Timer 4 overflows in the same cycle)
-volatile uint32_t g_irq_us;
-volatile uint8_t g_irq_frac_q4;
-volatile bool g_irq_pending;
+bn::IrqLatch g_irq;             // the radio IRQ's captured falling edge
 
 volatile uint32_t g_arrival_us[bn_robot::Timers::kArrivalQueue];
 volatile uint8_t g_arrival_frac_q4[bn_robot::Timers::kArrivalQueue];
@@ -42,13 +41,12 @@ ISR(TIMER5_OVF_vect) {
 
 ISR(TIMER4_CAPT_vect) {
   const uint16_t ticks = ICR4;
-  if (g_irq_pending) {
+  if (g_irq.pending_locked()) {
     return;  // the older edge is still unclaimed; Rf24Radio counts the missing stamp
   }
   uint8_t frac_q4 = 0;
-  g_irq_us = ticks_to_us_locked(ticks, &frac_q4);
-  g_irq_frac_q4 = frac_q4;
-  g_irq_pending = true;
+  const uint32_t us = ticks_to_us_locked(ticks, &frac_q4);
+  g_irq.offer_locked(us, frac_q4);
 }
 
 ISR(TIMER5_CAPT_vect) {
@@ -85,7 +83,7 @@ void Timers::begin() {
     TCNT4 = 0;
     TCNT5 = 0;
     g_overflows = 0;
-    g_irq_pending = false;
+    g_irq.discard_locked();
     g_arrival_head = 0;
     g_arrival_count = 0;
     TIFR4 = static_cast<uint8_t>(_BV(ICF4) | _BV(TOV4));
@@ -154,24 +152,19 @@ bool Timers::take_arrival(uint32_t* arrival_us, uint8_t* frac_q4) {
 bool Timers::take(uint32_t* irq_us, uint8_t* frac_q4) {
   bool taken = false;
   ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-    if (g_irq_pending) {
-      *irq_us = g_irq_us;
-      *frac_q4 = g_irq_frac_q4;
-      g_irq_pending = false;
-      taken = true;
-    }
+    taken = g_irq.take_locked(irq_us, frac_q4);
   }
   return taken;
 }
 
 void Timers::discard() {
   ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-    g_irq_pending = false;
+    g_irq.discard_locked();
   }
 }
 
 bool Timers::irq_pending_locked() {
-  return g_irq_pending;
+  return g_irq.pending_locked();
 }
 
 }  // namespace bn_robot

@@ -1,6 +1,6 @@
 // Beacon pin map: Arduino Pro Mini 5 V / 16 MHz (ATmega328P). One line per pin.
 // hardware/beacon/wiring.csv lists the same pins with the module side of each wire;
-// tests/build/test_pins.py checks the two agree and that each port matches the Arduino variant.
+// tests/boards/test_pins.py checks the two agree and that each port matches the Arduino variant.
 // Numbers are Arduino pin numbers (A0 = 14). Timer-bound pins are fixed by the chip: the board
 // adapter (firmware/beacon/) programs Timer 1 registers directly and static_asserts them.
 // Pins driven with digitalWrite() must not be Timer 1 PWM pins (D9, D10): digitalWrite() on a

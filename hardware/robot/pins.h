@@ -1,6 +1,6 @@
 // Robot board pin map: Seeeduino Mega (ATmega2560, 16 MHz). One line per pin.
 // hardware/robot/wiring.csv lists the same pins with the module side of each wire;
-// tests/build/test_pins.py checks the two agree and that each port matches the Arduino variant.
+// tests/boards/test_pins.py checks the two agree and that each port matches the Arduino variant.
 // Numbers are Arduino pin numbers (A0 = 54). Timer-bound pins are fixed by the chip: the board
 // adapter (firmware/robot/) programs Timer 4/5 registers directly and static_asserts them.
 #ifndef BN_ROBOT_PINS_H

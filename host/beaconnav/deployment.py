@@ -11,6 +11,7 @@ Example::
     version: 1
     map: {file: office.yaml}
     path: {file: office-route.yaml}
+    heatmap: {file: heat.npz}   # optional: the route heat map the placement was weighted by
     model:
       coverage: triangle        # or disc
       half_angle_deg: 27.5      # SRF04: ~55 degree beam
@@ -21,43 +22,80 @@ Example::
     beacons:
       - {id: 1, x: 0.0, y: 0.0, theta_deg: 45.0, height_m: 2.2}
     score: {utility: 12.5, algorithm: exact, seed: 1, upper_bound: 12.5, gap: 0.0}
+    site: {radio_channel: 76, radio_address: BNAV1}   # optional; absent = firmware defaults
+    calibration: {range_scale: 1.07, range_offsets_m: {"3": 0.05}}   # optional: host residual
 
 Coordinates are metres in the map frame; ``theta_deg`` is the beam axis, counter-clockwise
-from +x. Beacon ids are 1..254 (0 is "no beacon" and 255 "broadcast" on the radio).
+from +x. Beacon ids are any non-negative integers (a survey's or another system's numbering
+works as it is); only beacons a robot board drives over the radio need ids 1..254 (0 is "no
+beacon" and 255 "broadcast" there), checked by :func:`check_radio_ids` where an id reaches a
+radio (simulating board traffic, flashing, configuring, the sheet).
 """
 
 from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from enum import IntEnum
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from beaconnav.errors import BeaconnavError, InputFileError
 from beaconnav.fileio import write_text_atomic
+from beaconnav.protocol.constants import RANGE_COVERAGE_DEFAULT_MM
 from beaconnav.yamlio import load_located_yaml, validate
 
 FORMAT = "beaconnav-deployment"
 VERSION = 1
 
+
+class CoverageClass(IntEnum):
+    """How well a path sample is covered (placement paper, section IV-C/D): the value is the
+    class id (``PlacementProblem.classes``, index into ``PlacementProblem.utility``), ``key``
+    its name in deployment files and JSON."""
+
+    NONE = 0  #: no chosen beacon covers the sample
+    ONE = 1  #: exactly one
+    TWO = 2  #: exactly two
+    WELL_HEARD = 3  #: three or more, sample outside the hull of their positions
+    WELL_SEEN = 4  #: three or more, sample in the closed hull of their positions
+
+    @property
+    def key(self) -> str:
+        return str(self.value) if self < CoverageClass.WELL_HEARD else self.name.lower()
+
+
+#: The class keys in id order ("0", "1", "2", "well_heard", "well_seen").
+CLASS_NAMES: tuple[str, ...] = tuple(cls.key for cls in CoverageClass)
+
 #: Utility per coverage class, the placement paper's default table (0/1/2/3/5).
-DEFAULT_UTILITY: dict[str, float] = {
-    "0": 0.0,
-    "1": 1.0,
-    "2": 2.0,
-    "well_heard": 3.0,
-    "well_seen": 5.0,
-}
-CLASS_NAMES: tuple[str, ...] = ("0", "1", "2", "well_heard", "well_seen")
+DEFAULT_UTILITY: dict[str, float] = dict(zip(CLASS_NAMES, (0.0, 1.0, 2.0, 3.0, 5.0), strict=True))
 
 #: SRF04 defaults: Devantech gives the beam as about 55 degrees wide at the -6 dB points
-#: (27.5 degrees either side of the axis) and ~3 m of range; sources in docs/placement.md.
+#: (27.5 degrees either side of the axis) and ~3 m of range (the spec's
+#: range.coverage_default_mm); sources in docs/placement.md.
 DEFAULT_HALF_ANGLE_DEG = 27.5
-DEFAULT_MAX_RANGE_M = 3.0
+DEFAULT_MAX_RANGE_M = RANGE_COVERAGE_DEFAULT_MM / 1000.0
 DEFAULT_SAMPLE_SPACING_M = 0.1
 DEFAULT_ORIENTATIONS = 16
+
+
+#: Ids a beacon can carry on the radio.
+RADIO_IDS = range(1, 255)
+
+
+def check_radio_ids(deployment: Deployment, purpose: str) -> None:
+    """Raise when a beacon id cannot go on the radio (outside 1..254)."""
+    bad = [beacon.id for beacon in deployment.beacons if beacon.id not in RADIO_IDS]
+    if bad:
+        where = f"{deployment.source}: " if deployment.source is not None else ""
+        listed = ", ".join(str(i) for i in bad)
+        raise BeaconnavError(
+            f"{where}beacon ids {listed} cannot go on the radio (ids 1..254), needed to {purpose}"
+        )
 
 
 def schema() -> dict[str, Any]:
@@ -86,6 +124,46 @@ class CoverageModel:
     orientations: int = DEFAULT_ORIENTATIONS
 
 
+@dataclass(frozen=True)
+class Site:
+    """Radio settings shared by a site's beacons and robot; ``None`` = the firmware default."""
+
+    radio_channel: int | None = None
+    radio_address: str | None = None
+
+
+@dataclass(frozen=True)
+class RangeCalibration:
+    """What the host estimated on top of the board's own correction (one owner each).
+
+    The board applies the offset/scale it was configured with; ranges arrive corrected by
+    those. What is left, ``measured = range_scale * true + range_offsets_m[id]``, is this
+    block: estimated by the filter or the smoother, read back by both (so it is applied once,
+    by the host), and what ``calibrate`` would send to a board (the block is then cleared:
+    the board owns it from then on).
+    """
+
+    range_scale: float = 1.0
+    range_offsets_m: dict[int, float] = field(default_factory=dict)
+    range_scale_sigma: float | None = None
+    estimated_by: str | None = None
+
+    def true_range_m(self, beacon_id: int, measured_m: float) -> float:
+        return (measured_m - self.range_offsets_m.get(beacon_id, 0.0)) / self.range_scale
+
+    def to_dict(self) -> dict[str, Any]:
+        data: dict[str, Any] = {"range_scale": float(self.range_scale)}
+        if self.range_scale_sigma is not None:
+            data["range_scale_sigma"] = float(self.range_scale_sigma)
+        if self.range_offsets_m:
+            data["range_offsets_m"] = {
+                str(k): float(v) for k, v in sorted(self.range_offsets_m.items())
+            }
+        if self.estimated_by is not None:
+            data["estimated_by"] = self.estimated_by
+        return data
+
+
 @dataclass
 class Deployment:
     beacons: list[Beacon]
@@ -93,8 +171,12 @@ class Deployment:
     score: dict[str, Any] | None = None
     map_file: str | None = None
     path_file: str | None = None
+    #: The route heat map (``beaconnav routes heatmap``) the placement was weighted by.
+    heatmap_file: str | None = None
     name: str | None = None
     source: Path | None = None
+    site: Site = field(default_factory=Site)
+    calibration: RangeCalibration | None = None
 
     def beacon_ids(self) -> list[int]:
         return [beacon.id for beacon in self.beacons]
@@ -118,6 +200,8 @@ class Deployment:
             data["map"] = {"file": self.map_file}
         if self.path_file is not None:
             data["path"] = {"file": self.path_file}
+        if self.heatmap_file is not None:
+            data["heatmap"] = {"file": self.heatmap_file}
         data["model"] = model
         beacons = []
         for beacon in self.beacons:
@@ -135,6 +219,15 @@ class Deployment:
         data["beacons"] = beacons
         if self.score is not None:
             data["score"] = self.score
+        site: dict[str, Any] = {}
+        if self.site.radio_channel is not None:
+            site["radio_channel"] = int(self.site.radio_channel)
+        if self.site.radio_address is not None:
+            site["radio_address"] = self.site.radio_address
+        if site:
+            data["site"] = site
+        if self.calibration is not None:
+            data["calibration"] = self.calibration.to_dict()
         return data
 
 
@@ -181,9 +274,33 @@ def load_deployment(path: str | Path) -> Deployment:
         score=data.get("score"),
         map_file=(data.get("map") or {}).get("file"),
         path_file=(data.get("path") or {}).get("file"),
+        heatmap_file=(data.get("heatmap") or {}).get("file"),
         name=data.get("name"),
         source=Path(path),
+        calibration=_calibration(data.get("calibration")),
+        site=Site(
+            radio_channel=(data.get("site") or {}).get("radio_channel"),
+            radio_address=(data.get("site") or {}).get("radio_address"),
+        ),
     )
+
+
+def check_beacons_on_map(
+    deployment: Deployment, bounds: tuple[float, float, float, float], map_name: object
+) -> None:
+    """Refuse a deployment with a beacon outside the map's ``(x0, y0, x1, y1)``.
+
+    The one such check, used by every command that reads a deployment together with a map.
+    """
+    where = deployment.source or "deployment"
+    x0, y0, x1, y1 = bounds
+    for index, beacon in enumerate(deployment.beacons):
+        if not (x0 <= beacon.x <= x1 and y0 <= beacon.y <= y1):
+            raise InputFileError(
+                where,
+                f"beacon {beacon.id} (beacons[{index}]) at ({beacon.x:g}, {beacon.y:g}) is off "
+                f"the map {map_name} (x {x0:g}..{x1:g}, y {y0:g}..{y1:g})",
+            )
 
 
 def dump_deployment(deployment: Deployment) -> str:
@@ -199,3 +316,14 @@ def save_deployment(path: str | Path, deployment: Deployment) -> None:
 
     jsonschema.validate(located_data, schema())
     write_text_atomic(path, text)
+
+
+def _calibration(data: dict[str, Any] | None) -> RangeCalibration | None:
+    if data is None:
+        return None
+    return RangeCalibration(
+        range_scale=float(data["range_scale"]),
+        range_offsets_m={int(k): float(v) for k, v in (data.get("range_offsets_m") or {}).items()},
+        range_scale_sigma=data.get("range_scale_sigma"),
+        estimated_by=data.get("estimated_by"),
+    )

@@ -20,3 +20,15 @@ class InputFileError(BeaconnavError):
         self.path = path
         self.problem = problem
         self.line = line
+
+
+class Terminated(BaseException):
+    """SIGTERM (or SIGHUP) arrived: unwind like Ctrl-C, so atomic writes clean up.
+
+    A BaseException, as KeyboardInterrupt is, so ``except Exception`` never swallows it. The
+    CLI exits with ``128 + signum`` (143 for SIGTERM).
+    """
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum

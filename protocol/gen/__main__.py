@@ -24,13 +24,23 @@ def main() -> int:
         action="store_true",
         help="rewrite protocol/vectors from protocol/vector_cases.yaml (a wire change!)",
     )
+    parser.add_argument(
+        "--history-from-git",
+        action="store_true",
+        help="rebuild protocol/history.json from every committed spec (protocol/gen/history.py)",
+    )
     args = parser.parse_args()
     try:
         spec = load_spec()
     except SpecError as error:
         print(f"protocol/spec.yaml: {error}", file=sys.stderr)
         return 1
-    files = generated_files(spec)
+    history = None
+    if args.history_from_git:
+        from protocol.gen.history import history_from_git
+
+        history = history_from_git()
+    files = generated_files(spec, history)
     if args.write_vectors:
         from protocol.gen.vectors import vector_files
 

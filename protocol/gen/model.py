@@ -22,10 +22,30 @@ SCALARS: dict[str, tuple[int, bool, str, str]] = {
     "i32": (4, True, "int32_t", "i"),
 }
 TRANSPORTS = ("radio", "host_link")
+CONSTANT_GROUPS = ("timing", "sound", "range", "link", "analog")
+# Name suffix -> unit, longest first (a constant's name must end in one of these).
+UNITS: tuple[tuple[str, str], ...] = (
+    ("_mm_per_s", "mm/s"),
+    ("_baud", "baud"),
+    ("_us", "us"),
+    ("_mm", "mm"),
+    ("_cC", "cC (0.01 C)"),
+    ("_mV", "mV"),
+)
+# Units whose case is part of their meaning keep it in the generated symbol (mV is not MV).
+CASED_UNITS = ("_cC", "_mV")
 
 
 class SpecError(ValueError):
     pass
+
+
+def python_symbol(constant: Constant) -> str:
+    """GROUP_NAME in upper case except the unit, which keeps its case (SOUND_..._TEMPERATURE_cC)."""
+    name = constant.name
+    keep = next((unit for unit in CASED_UNITS if name.endswith(unit)), "")
+    stem = name[: len(name) - len(keep)]
+    return f"{constant.group}_{stem}".upper() + keep
 
 
 @dataclass(frozen=True)
@@ -96,10 +116,21 @@ class CanMapping:
 
 
 @dataclass(frozen=True)
-class TimingConstant:
+class Constant:
+    """One value of the spec's `constants` section (or a derived one), e.g. timing.guard_us."""
+
+    group: str
     name: str
     value: int
     doc: str
+
+    @property
+    def unit(self) -> str:
+        """The unit the name ends in (`_us` -> us, `_cC` -> cC, `_mm_per_s` -> mm/s)."""
+        for suffix, unit in UNITS:
+            if self.name.endswith(suffix):
+                return unit
+        raise SpecError(f"constants.{self.group}.{self.name}: the name does not end in a unit")
 
 
 @dataclass
@@ -109,7 +140,8 @@ class Spec:
     max_payload: dict[str, int]
     can_default_base_id: int
     can: dict[str, CanMapping]
-    timing: list[TimingConstant]
+    constants: list[Constant]
+    derived: list[Constant]
     bitfields: dict[str, dict[str, int]]
     enums: dict[str, dict[str, int]]
     fingerprint: int = 0
@@ -117,6 +149,12 @@ class Spec:
 
     def by_transport(self, transport: str) -> list[Message]:
         return [m for m in self.messages.values() if m.transport == transport]
+
+    def constant(self, group: str, name: str) -> int:
+        for candidate in self.constants + self.derived:
+            if candidate.group == group and candidate.name == name:
+                return candidate.value
+        raise KeyError(f"{group}.{name}")
 
 
 def _field(raw: dict[str, Any], where: str) -> Field:
@@ -215,10 +253,7 @@ def load_spec(path: Path = SPEC_PATH) -> Spec:
             raise SpecError(f"can: {name} does not carry {sorted(missing)}")
         can[name] = CanMapping(name, key, parts)
 
-    timing = [
-        TimingConstant(name, int(body["value"]), " ".join(str(body.get("doc", "")).split()))
-        for name, body in raw["timing"].items()
-    ]
+    constants = _constants(raw.get("constants"))
     hl = raw["host_link"]
     spec = Spec(
         protocol_version=int(raw["protocol_version"]),
@@ -226,13 +261,38 @@ def load_spec(path: Path = SPEC_PATH) -> Spec:
         max_payload=max_payload,
         can_default_base_id=int(can_raw["default_base_id"]),
         can=can,
-        timing=timing,
+        constants=constants,
+        derived=[],
         bitfields={k: dict(v) for k, v in hl.get("bitfields", {}).items()},
         enums={k: dict(v) for k, v in hl.get("enums", {}).items()},
         source_text=text,
     )
+    from protocol.gen.derived import derive  # derived values need the loaded constants
+
+    spec.derived = derive(spec)
     spec.fingerprint = fingerprint(spec)
     return spec
+
+
+def _constants(raw: Any) -> list[Constant]:
+    if not isinstance(raw, dict) or set(raw) != set(CONSTANT_GROUPS):
+        raise SpecError(f"constants: needs exactly the groups {list(CONSTANT_GROUPS)}")
+    constants: list[Constant] = []
+    for group in CONSTANT_GROUPS:
+        for name, body in raw[group].items():
+            where = f"constants.{group}.{name}"
+            if not isinstance(body, dict) or set(body) != {"value", "doc"}:
+                raise SpecError(f"{where}: needs exactly `value` and `doc`")
+            value = body["value"]
+            if not isinstance(value, int) or isinstance(value, bool):
+                raise SpecError(f"{where}: value must be an integer, not {value!r}")
+            doc = " ".join(str(body["doc"]).split())
+            if not doc:
+                raise SpecError(f"{where}: doc is empty")
+            constant = Constant(group, str(name), value, doc)
+            _ = constant.unit  # refuses a name without a unit
+            constants.append(constant)
+    return constants
 
 
 def fingerprint(spec: Spec) -> int:
@@ -240,8 +300,8 @@ def fingerprint(spec: Spec) -> int:
 
     Docs and comments are left out, so rewording a description does not break compatibility;
     a renamed field, a changed type or id, a moved CAN field, a renumbered enum value or flag
-    bit, or a new message does. Timing constants are not in it: they are behaviour between
-    beacon and robot, checked by the firmware tests, not by the host.
+    bit, or a new message does. The `constants` section is not in it (spec.yaml says why):
+    those values are behaviour, pinned by the firmware and host tests, not the meaning of bytes.
     """
     canonical = {
         "version": spec.protocol_version,

@@ -5,8 +5,18 @@ from __future__ import annotations
 import shutil
 import subprocess
 from pathlib import Path
+from typing import Any
 
-from protocol.gen.emit_python import emit_python
+import yaml
+
+from protocol.gen.emit_python import emit_python, emit_python_constants
+from protocol.gen.history import (
+    emit_python_history,
+    history_text,
+    load_history,
+    recorded_layout,
+    with_current,
+)
 from protocol.gen.model import Spec
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -29,8 +39,21 @@ def clang_format(relative: str, text: str) -> str:
     return result.stdout
 
 
-def generated_files(spec: Spec) -> dict[str, str]:
-    files = {"host/beaconnav/protocol/_spec.py": emit_python(spec)}
+def generated_files(spec: Spec, history: list[dict[str, Any]] | None = None) -> dict[str, str]:
+    """``history``: the fingerprint registry to start from (default: protocol/history.json)."""
+    layout = recorded_layout(yaml.safe_load(spec.source_text))
+    entries = with_current(
+        load_history() if history is None else history,
+        spec.fingerprint,
+        layout,
+        spec.protocol_version,
+    )
+    files = {
+        "host/beaconnav/protocol/_spec.py": emit_python(spec),
+        "host/beaconnav/protocol/constants.py": emit_python_constants(spec),
+        "host/beaconnav/protocol/_history.py": emit_python_history(entries, layout),
+        "protocol/history.json": history_text(entries),
+    }
     try:
         from protocol.gen.emit_c import emit_c
     except ImportError:  # pragma: no cover - during bring-up only

@@ -1,6 +1,9 @@
 # Native (host) build of the portable firmware modules and their GoogleTest suites.
 # Every firmware/lib/<module>/*.cpp goes into one library; every tests/firmware/test_<x>/
-# directory becomes one test executable (plus the shared fakes in tests/firmware/support/).
+# directory becomes one test executable (plus the shared fakes in tests/firmware/support/ and
+# the one main() in gtest_main.cpp). `pio test -e native` builds the same suites from the same
+# files: PlatformIO compiles each test_<x>/ with the files at the top of this directory
+# (gtest_main.cpp) and finds the support/ helpers and firmware/lib modules by their headers.
 cmake_minimum_required(VERSION 3.16)
 project(beaconnav_firmware_native CXX C)
 
@@ -31,6 +34,8 @@ target_compile_definitions(bn_firmware PUBLIC BN_NATIVE=1)
 target_link_options(bn_firmware PUBLIC ${SANITIZE})
 
 file(GLOB SUPPORT_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp")
+# The files PlatformIO compiles into every suite (the top of test_dir): the shared main().
+file(GLOB TOP_LEVEL_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
 
 enable_testing()
 include(GoogleTest)
@@ -40,12 +45,12 @@ foreach(test_dir ${TEST_DIRS})
     get_filename_component(test_name ${test_dir} NAME)
     file(GLOB test_sources CONFIGURE_DEPENDS "${test_dir}/*.cpp")
     if(test_sources)
-      add_executable(${test_name} ${test_sources} ${SUPPORT_SOURCES})
+      add_executable(${test_name} ${test_sources} ${TOP_LEVEL_SOURCES} ${SUPPORT_SOURCES})
       target_include_directories(${test_name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/support")
       target_compile_options(${test_name} PRIVATE ${STRICT_FLAGS} ${SANITIZE})
       target_compile_definitions(${test_name} PRIVATE
           BN_REPO_ROOT="${REPO_ROOT}")
-      target_link_libraries(${test_name} PRIVATE bn_firmware GTest::gtest GTest::gtest_main
+      target_link_libraries(${test_name} PRIVATE bn_firmware GTest::gtest
           nlohmann_json::nlohmann_json Threads::Threads)
       gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 30)
     endif()

@@ -1,8 +1,11 @@
-# Fuzzing both stream decoders. `make fuzz` runs FUZZ_RUNS inputs per side (default 1,000,000);
+# Fuzzing both stream decoders and the input loaders. `make fuzz` runs FUZZ_RUNS inputs per
+# decoder (default 1,000,000) and LOADER_RUNS through the loaders (default 100,000);
 # `make fuzz-short` (part of `make test`) runs a short version. Counts go to
 # bench/results/fuzz.md.
 FUZZ_RUNS ?= 1000000
 SHORT_RUNS ?= 20000
+LOADER_RUNS ?= 100000
+SHORT_LOADER_RUNS ?= 2000
 BUILD := build/fuzz
 CXX_FUZZ ?= clang++
 PROTO := firmware/lib/protocol
@@ -27,9 +30,19 @@ define run_both
 	@grep -q "^Done $(1) runs" $(BUILD)/py.log || { echo "Python fuzzer did not finish $(1) runs"; tail -30 $(BUILD)/py.log; exit 1; }
 endef
 
+# The loaders (deployment, maps + images, paths, candidates, JSON lines): a value or one
+# BeaconnavError line for any input (tests/fuzz/loader_harness.py).
+define run_loaders
+	@echo "== Python input loaders under atheris: $(1) runs"
+	PYTHONPATH=. $(PY) tests/fuzz/fuzz_loaders.py -runs=$(1) -seed=1 -len_control=0 -max_len=2048 -rss_limit_mb=2048 -timeout=10 -artifact_prefix=$(BUILD)/ 2>&1 | tee $(BUILD)/loaders.log | grep -E "^(Done|==|SUMMARY)|Error" || true
+	@grep -q "^Done $(1) runs" $(BUILD)/loaders.log || { echo "loader fuzzer did not finish $(1) runs"; tail -30 $(BUILD)/loaders.log; exit 1; }
+endef
+
 fuzz: $(BUILD)/fuzz_stream
 	$(call run_both,$(FUZZ_RUNS))
+	$(call run_loaders,$(LOADER_RUNS))
 	$(PY) tests/fuzz/report.py
 
 fuzz-short: $(BUILD)/fuzz_stream
 	$(call run_both,$(SHORT_RUNS))
+	$(call run_loaders,$(SHORT_LOADER_RUNS))

@@ -26,12 +26,18 @@ def main() -> int:
             done_line(build / "c.log", "no sanitizer report"),
         ),
         ("Python stream decoder (atheris)", done_line(build / "py.log", "no exception")),
+        (
+            "Python input loaders: deployment, maps + images, paths, candidates, JSON lines "
+            "(atheris)",
+            done_line(build / "loaders.log", "no exception but one-line BeaconnavErrors"),
+        ),
     ]
     text = [
         f"# Fuzzing (`make fuzz`, {datetime.date.today().isoformat()})",
         "",
-        "Both harnesses mix raw bytes with frames built around mutated payloads whose CRCs are",
-        "computed, so the fuzzers get past the CRC (tests/fuzz/).",
+        "Both decoder harnesses mix raw bytes with frames built around mutated payloads whose",
+        "CRCs are computed, so the fuzzers get past the CRC; the loader harness mixes raw bytes",
+        "with valid documents that get a fuzzed value and a spliced YAML token (tests/fuzz/).",
         "",
         "| decoder | result |",
         "| --- | --- |",

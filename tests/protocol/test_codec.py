@@ -168,3 +168,36 @@ def test_that_range_and_odometry_vectors_have_the_documented_byte_layout() -> No
                 if fixed_point in fields:
                     fields[fixed_point] = fields[fixed_point] / 16
             assert fields == vector["fields"], vector["name"]
+
+
+def _host_link_vectors() -> list[dict[str, object]]:
+    import json
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parents[2] / "protocol" / "vectors"
+    return [v for path in sorted(folder.glob("*.json")) for v in json.loads(path.read_text())]
+
+
+@pytest.mark.parametrize("vector", _host_link_vectors(), ids=lambda v: str(v["name"]))
+def test_that_as_received_gives_what_decoding_the_encoded_frame_gives(
+    vector: dict[str, object],
+) -> None:
+    from beaconnav.protocol import as_received
+
+    kind, fields = str(vector["type"]), dict(vector["fields"])  # type: ignore[call-overload]
+
+    assert as_received(kind, fields) == decode_frame(encode_frame(kind, fields))
+
+
+def test_that_as_received_rounds_fixed_point_to_the_wire_step_and_checks_ranges() -> None:
+    from beaconnav.protocol import as_received
+
+    received = as_received("RANGE", {**RANGE, "range_mm": 1000.05, "tof_us": 2915.49})
+
+    assert received.fields["range_mm"] == 1000.0625  # 1000 + 1/16
+    assert received.fields["tof_us"] == 2915.5
+    assert received == decode_frame(encode_frame("RANGE", received.fields))
+    with pytest.raises(EncodeError, match="seq"):
+        as_received("RANGE", {**RANGE, "seq": 65536})
+    with pytest.raises(EncodeError, match="missing fields"):
+        as_received("RANGE", {k: v for k, v in RANGE.items() if k != "flags"})

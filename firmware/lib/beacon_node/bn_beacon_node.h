@@ -20,7 +20,7 @@ namespace bn {
 
 struct BeaconNodeConfig {
   uint8_t beacon_id;        // 1..254 (PING.beacon_id 255 addresses all beacons)
-  int16_t latency_trim_us;  // per-unit trim of the burst latency, -200..200 (BEACON_CONFIG)
+  int16_t latency_trim_us;  // per-unit trim of the burst latency, -500..500 (BEACON_CONFIG)
   uint16_t fw_version;      // major << 8 | minor, reported in SYNC
   uint8_t sync_status;      // SYNC.status bits: config from defaults, brown-out / watchdog reset
 };

@@ -9,9 +9,8 @@ namespace {
 const uint8_t kMagic0 = 'B';
 const uint8_t kMagic1 = 'N';
 const uint8_t kHeaderBytes = 5;  // magic (2), layout version, generation, payload length
-const uint8_t kPayloadBytes = 35;
+const uint8_t kPayloadBytes = 37;
 const uint8_t kRecordBytes = kHeaderBytes + kPayloadBytes + 2;  // + CRC-16 (little-endian)
-const int32_t kMaxOffsetUsQ4 = 10000L * 16;                     // 10 ms: anything more is wrong
 
 void encode_record(const StoredConfig& config, uint8_t generation, uint8_t* record) {
   record[0] = kMagic0;
@@ -34,6 +33,7 @@ void encode_record(const StoredConfig& config, uint8_t generation, uint8_t* reco
   bn_put_u16(p + 30, config.schedule.max_range_mm);
   bn_put_u16(p + 32, config.schedule.guard_us);
   p[34] = config.schedule.robot_id;
+  bn_put_u16(p + 35, config.bandgap_mV);
   const uint16_t crc = bn_crc16_ccitt_false(record, kHeaderBytes + kPayloadBytes);
   bn_put_u16(record + kHeaderBytes + kPayloadBytes, crc);
 }
@@ -62,6 +62,7 @@ bool decode_record(const uint8_t* record, StoredConfig* config, uint8_t* generat
   config->schedule.max_range_mm = bn_get_u16(p + 30);
   config->schedule.guard_us = bn_get_u16(p + 32);
   config->schedule.robot_id = p[34];
+  config->bandgap_mV = bn_get_u16(p + 35);
   return true;
 }
 
@@ -79,12 +80,15 @@ StoredConfig default_stored_config(uint8_t beacon_id) {
   config.calibration = default_range_calibration();
   config.gates = default_range_gates();
   config.schedule = default_schedule_config();
+  config.bandgap_mV = kDefaultBandgap_mV;
   return config;
 }
 
 bool stored_config_valid(const StoredConfig& config) {
   if (config.beacon_id == 255) return false;
-  if (config.latency_trim_us < -200 || config.latency_trim_us > 200) return false;
+  if (config.latency_trim_us < -kMaxLatencyTrimUs || config.latency_trim_us > kMaxLatencyTrimUs) {
+    return false;
+  }
   if (config.calibration.offset_us_q4 < -kMaxOffsetUsQ4 ||
       config.calibration.offset_us_q4 > kMaxOffsetUsQ4) {
     return false;
@@ -92,6 +96,7 @@ bool stored_config_valid(const StoredConfig& config) {
   if (config.calibration.scale_q16 < kMinScaleQ16 || config.calibration.scale_q16 > kMaxScaleQ16) {
     return false;
   }
+  if (config.bandgap_mV < kMinBandgap_mV || config.bandgap_mV > kMaxBandgap_mV) return false;
   return range_gates_valid(config.gates) && schedule_config_valid(config.schedule);
 }
 

@@ -13,23 +13,30 @@
 
 #include <stdint.h>
 
+#include "bn_analog.h"
 #include "bn_hal.h"
 #include "bn_ranging.h"
 #include "bn_schedule.h"
 
 namespace bn {
 
+// BEACON_CONFIG.latency_trim_us: the burst leaves 800 + trim us after the PING's RX_DR, and the
+// beacon needs well under 300 us of that to read the PING and arm its timer.
+const int16_t kMaxLatencyTrimUs = 500;
+
 struct StoredConfig {
   uint8_t beacon_id;             // beacon boards: 1..254
-  int16_t latency_trim_us;       // beacon boards: -200..200
+  int16_t latency_trim_us;       // beacon boards: -kMaxLatencyTrimUs..kMaxLatencyTrimUs
   RangeCalibration calibration;  // robot board
   RangeGates gates;              // robot board
   ScheduleConfig schedule;       // robot board
+  uint16_t bandgap_mV;           // robot board: this chip's 1.1 V bandgap (bn_analog.h), 1000..1200
 };
 
 const uint16_t kConfigSlotBytes = 64;
 const uint16_t kConfigStoreBytes = 2 * kConfigSlotBytes;  // EEPROM used from base_address
-const uint8_t kConfigLayoutVersion = 1;
+// 2: bandgap_mV added. A record of an older layout reads as invalid (defaults in use).
+const uint8_t kConfigLayoutVersion = 2;
 
 // Safe defaults: the given beacon id (the board passes -DBEACON_ID), no trim, unit calibration,
 // default gates and schedule.

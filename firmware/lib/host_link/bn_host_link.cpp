@@ -2,6 +2,7 @@
 
 #include "bn_wire.h"
 
+#include "bn_analog.h"
 #include "bn_can.h"
 
 namespace bn {
@@ -30,7 +31,8 @@ uint8_t validate_config(const bn_config_t& config, uint8_t* field_index) {
     *field_index = kConfigFieldTemperatureOverride;
     return BN_ACK_RESULT_BAD_VALUE;
   }
-  if (config.slot_us != 0 && (config.slot_us < 5000u || config.slot_us > 65000u)) {
+  if (config.slot_us != 0 &&
+      (config.slot_us < BN_TIMING_SLOT_MIN_US || config.slot_us > BN_TIMING_SLOT_MAX_US)) {
     *field_index = kConfigFieldSlot;
     return BN_ACK_RESULT_BAD_VALUE;
   }
@@ -55,11 +57,28 @@ uint8_t validate_beacon_config(const bn_beacon_config_t& config, uint8_t* field_
     *field_index = kBeaconConfigFieldBeaconId;
     return BN_ACK_RESULT_BAD_VALUE;
   }
-  if (config.latency_trim_us < -200 || config.latency_trim_us > 200) {
+  if (config.latency_trim_us < -kMaxLatencyTrimUs || config.latency_trim_us > kMaxLatencyTrimUs) {
     *field_index = kBeaconConfigFieldLatencyTrim;
     return BN_ACK_RESULT_BAD_VALUE;
   }
   return BN_ACK_RESULT_OK;
+}
+
+uint8_t validate_calibration(const bn_calibration_t& calibration, uint8_t* field_index) {
+  *field_index = kAckNoField;
+  if (calibration.offset_us_q4 < -kMaxOffsetUsQ4 || calibration.offset_us_q4 > kMaxOffsetUsQ4) {
+    *field_index = kCalibrationFieldOffset;
+  } else if (calibration.scale_q16 < kMinScaleQ16 || calibration.scale_q16 > kMaxScaleQ16) {
+    *field_index = kCalibrationFieldScale;
+  } else if (calibration.min_range_mm >= calibration.max_range_mm) {
+    *field_index = kCalibrationFieldMinRange;
+  } else if (calibration.median_window == 0 || calibration.median_window > kMaxMedianWindow ||
+             (calibration.median_window & 1u) == 0) {
+    *field_index = kCalibrationFieldMedianWindow;
+  } else if (calibration.bandgap_mV < kMinBandgap_mV || calibration.bandgap_mV > kMaxBandgap_mV) {
+    *field_index = kCalibrationFieldBandgap;
+  }
+  return *field_index == kAckNoField ? BN_ACK_RESULT_OK : BN_ACK_RESULT_BAD_VALUE;
 }
 
 HostLink::HostLink(ByteLink& serial, CanBus* can, uint16_t can_base_id, uint8_t accepts)
@@ -100,7 +119,8 @@ void HostLink::answer_bad_length(const uint8_t* payload, size_t len) {
   // A request whose CRC is good but whose length is not the spec's: most likely a host built
   // for another protocol version. Answer it so the host hears why nothing happened; the token
   // is read from where every request keeps it (bytes 1-2), if the payload is long enough.
-  const bool is_config = payload[0] == BN_TYPE_CONFIG && (accepts_ & kAcceptsConfig) != 0;
+  const bool is_config = (payload[0] == BN_TYPE_CONFIG || payload[0] == BN_TYPE_CALIBRATION) &&
+                         (accepts_ & kAcceptsConfig) != 0;
   const bool is_beacon_config =
       payload[0] == BN_TYPE_BEACON_CONFIG && (accepts_ & kAcceptsBeaconConfig) != 0;
   if (!is_config && !is_beacon_config) return;
@@ -151,6 +171,24 @@ HostLink::Event HostLink::handle_payload(const uint8_t* payload, size_t len) {
     waiting_ = kBeaconConfig;
     return kBeaconConfig;
   }
+  if (payload[0] == BN_TYPE_CALIBRATION) {
+    bn_calibration_t calibration;
+    if (!bn_calibration_unpack(payload, len, &calibration)) return kNoEvent;
+    if ((accepts_ & kAcceptsConfig) == 0) {
+      bump(&counters_.rejected_requests);
+      send_ack(calibration.token, BN_ACK_RESULT_UNSUPPORTED, kAckNoField);
+      return kNoEvent;
+    }
+    const uint8_t result = validate_calibration(calibration, &field_index);
+    if (result != BN_ACK_RESULT_OK) {
+      bump(&counters_.rejected_requests);
+      send_ack(calibration.token, result, field_index);
+      return kNoEvent;
+    }
+    requested_.calibration = calibration;
+    waiting_ = kCalibration;
+    return kCalibration;
+  }
   bump(&counters_.ignored_frames);  // e.g. our own RANGE echoed back by a loopback
   return kNoEvent;
 }
@@ -159,13 +197,14 @@ bool HostLink::ack_request(uint8_t result, uint8_t field_index) {
   const Event answered = waiting_;
   waiting_ = kNoEvent;
   if (answered == kNoEvent) return false;
-  const uint16_t token =
-      answered == kConfig ? requested_.config.token : requested_.beacon_config.token;
+  uint16_t token = requested_.beacon_config.token;
+  if (answered == kConfig) token = requested_.config.token;
+  if (answered == kCalibration) token = requested_.calibration.token;
   if (result != BN_ACK_RESULT_OK) {
     bump(&counters_.rejected_requests);
   } else if (answered == kConfig) {
     config_ = requested_.config;
-  } else {
+  } else if (answered == kBeaconConfig) {
     beacon_config_ = requested_.beacon_config;
   }
   return send_ack(token, result, field_index);
@@ -260,15 +299,32 @@ bool HostLink::send_status(bn_status_t status) {
   return ok;
 }
 
-bool HostLink::send_log(uint8_t level, const char* text) {
+bool HostLink::send_log(uint8_t level, const FlashText* text) {
+  return send_log_numbers(level, text, nullptr, 0);
+}
+
+bool HostLink::send_log_numbers(uint8_t level, const FlashText* text, const uint16_t* values,
+                                uint8_t count) {
   bn_log_t log;
   log.level = level;
   size_t len = 0;
-  while (len < sizeof log.text - 1 && text[len] != '\0') ++len;
+  while (len < sizeof log.text - 1 && flash_text_char(text, len) != '\0') ++len;
   // Cut before a character that does not fit whole: if the first byte left out is a UTF-8
   // continuation byte (10xxxxxx), the character it belongs to started inside the kept bytes.
-  while (len > 0 && (static_cast<uint8_t>(text[len]) & 0xC0u) == 0x80u) --len;
-  for (size_t i = 0; i < len; ++i) log.text[i] = text[i];
+  while (len > 0 && (static_cast<uint8_t>(flash_text_char(text, len)) & 0xC0u) == 0x80u) --len;
+  for (size_t i = 0; i < len; ++i) log.text[i] = flash_text_char(text, i);
+  for (uint8_t n = 0; n < count; ++n) {
+    char digits[5];  // 65535 at most
+    uint8_t ndigits = 0;
+    uint16_t value = values[n];
+    do {
+      digits[ndigits++] = static_cast<char>('0' + value % 10u);
+      value = static_cast<uint16_t>(value / 10u);
+    } while (value != 0);
+    if (len + 1 + ndigits > sizeof log.text - 1) break;  // not whole: leave it out
+    log.text[len++] = ' ';
+    while (ndigits > 0) log.text[len++] = digits[--ndigits];
+  }
   log.text[len] = '\0';
   uint8_t payload[BN_LOG_PAYLOAD_MAX_LEN];
   return write_payload(payload, bn_log_pack(&log, payload, sizeof payload));

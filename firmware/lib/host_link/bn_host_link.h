@@ -1,6 +1,6 @@
 // The board's link to the host computer: protocol frames out over the serial ByteLink (and, on
 // a robot with the MCP2515, RANGE / RANGE_TIMEOUT / ODOMETRY / STATUS also over CAN), and
-// CONFIG / BEACON_CONFIG in through the protocol library's stream decoder.
+// CONFIG / CALIBRATION / BEACON_CONFIG in through the protocol library's stream decoder.
 //
 // Incoming requests are validated here, whole: a request with any out-of-range field is answered
 // with ACK{result = BAD_VALUE, field_index = that field's index in the spec} and is not handed
@@ -19,7 +19,9 @@
 #include <stdint.h>
 
 #include "bn_can.h"
+#include "bn_config_store.h"
 #include "bn_frame.h"
+#include "bn_flash_text.h"
 #include "bn_hal.h"
 #include "bn_protocol.h"
 #include "bn_robot_scheduler.h"
@@ -33,6 +35,13 @@ const uint8_t kConfigFieldSlot = 3;
 const uint8_t kConfigFieldBeaconIds = 4;
 const uint8_t kBeaconConfigFieldBeaconId = 1;
 const uint8_t kBeaconConfigFieldLatencyTrim = 2;
+const uint8_t kCalibrationFieldOffset = 1;
+const uint8_t kCalibrationFieldScale = 2;
+const uint8_t kCalibrationFieldMinRange = 3;
+const uint8_t kCalibrationFieldMaxRange = 4;
+const uint8_t kCalibrationFieldMedianWindow = 7;
+const uint8_t kCalibrationFieldBandgap = 8;
+
 const uint8_t kAckNoField = 255;
 
 // CONFIG.action values.
@@ -46,6 +55,7 @@ const int16_t kNoTemperatureOverride = -32768;
 // and 3 (send STATUS) carry no configuration: their other fields are not looked at.
 uint8_t validate_config(const bn_config_t& config, uint8_t* field_index);
 uint8_t validate_beacon_config(const bn_beacon_config_t& config, uint8_t* field_index);
+uint8_t validate_calibration(const bn_calibration_t& calibration, uint8_t* field_index);
 // (RobotScheduler::apply_config() applies a validated CONFIG.)
 
 struct HostLinkCounters {
@@ -63,11 +73,12 @@ class HostLink : public RangeSink {
     kStop = 2,           // CONFIG action 2 (ACK OK sent: stopping cannot fail)
     kStatusRequest = 3,  // CONFIG action 3 (ACK OK sent): send STATUS now
     kBeaconConfig = 4,   // requested_beacon_config(): a validated BEACON_CONFIG; not ACKed yet
+    kCalibration = 5,    // requested_calibration(): a validated CALIBRATION; not ACKed yet
   };
 
   // Which requests this board takes; the other kind is answered ACK{UNSUPPORTED}.
   enum Accepts : uint8_t {
-    kAcceptsConfig = 0x01,        // robot board
+    kAcceptsConfig = 0x01,        // robot board: CONFIG and CALIBRATION
     kAcceptsBeaconConfig = 0x02,  // beacon board
   };
 
@@ -82,6 +93,7 @@ class HostLink : public RangeSink {
   // times out), never answered with a guess.
   const bn_config_t& requested_config() const { return requested_.config; }
   const bn_beacon_config_t& requested_beacon_config() const { return requested_.beacon_config; }
+  const bn_calibration_t& requested_calibration() const { return requested_.calibration; }
   // Sends the ACK for that request once the board has tried to apply it. result
   // BN_ACK_RESULT_OK makes it config() / beacon_config(); any other result (BAD_VALUE with the
   // refused field's index, or kAckNoField when the board cannot say which) keeps the old one and
@@ -101,9 +113,14 @@ class HostLink : public RangeSink {
   // Fills protocol_fingerprint and the rx_* counters from this link's decoder; the caller sets
   // the rest (uptime, fw_version, reset_cause, flags, radio_tx_failures, range_timeouts).
   bool send_status(bn_status_t status);
-  // level 0 debug .. 3 error; text (UTF-8) is cut to at most 48 bytes, before a character that
-  // would not fit whole, so valid UTF-8 stays valid for the host's strict decoder.
-  bool send_log(uint8_t level, const char* text);
+  // level is a BN_LOG_LEVEL_* value; text (UTF-8, in flash: BN_FLASH_TEXT("...")) is cut to at most
+  // 48 bytes, before a character that would not fit whole, so valid UTF-8 stays valid for the
+  // host's strict decoder.
+  bool send_log(uint8_t level, const FlashText* text);
+  // The same with `count` numbers after the text, each as " <decimal>" ("AVCC, bandgap (mV):
+  // 4987 1100"); a number that would not fit the 48 bytes whole is left out with the rest.
+  bool send_log_numbers(uint8_t level, const FlashText* text, const uint16_t* values,
+                        uint8_t count);
   bool send_ack(uint16_t token, uint8_t result, uint8_t field_index);
 
   const bn_stream_counters_t& rx_counters() const { return decoder_.counters; }
@@ -126,8 +143,9 @@ class HostLink : public RangeSink {
   union Request {
     bn_config_t config;
     bn_beacon_config_t beacon_config;
+    bn_calibration_t calibration;
   } requested_;
-  Event waiting_;  // kConfig, kBeaconConfig, or kNoEvent when no request waits for ack_request()
+  Event waiting_;  // kConfig, kBeaconConfig, kCalibration, or kNoEvent (nothing waits for an ACK)
   HostLinkCounters counters_;
 };
 

@@ -252,6 +252,36 @@ bool bn_beacon_config_unpack(const uint8_t* p, size_t len, bn_beacon_config_t* m
   return true;
 }
 
+size_t bn_calibration_pack(const bn_calibration_t* msg, uint8_t* p, size_t cap) {
+  if (cap < BN_CALIBRATION_PAYLOAD_LEN) return 0;
+  p[0] = BN_TYPE_CALIBRATION;
+  bn_put_u16(p + 1, msg->token);
+  bn_put_u32(p + 3, (uint32_t)(msg->offset_us_q4));
+  bn_put_u32(p + 7, msg->scale_q16);
+  bn_put_u16(p + 11, msg->min_range_mm);
+  bn_put_u16(p + 13, msg->max_range_mm);
+  bn_put_u16(p + 15, msg->max_jitter_mm);
+  bn_put_u16(p + 17, msg->max_speed_mm_per_s);
+  p[19] = (uint8_t)(msg->median_window);
+  bn_put_u16(p + 20, msg->bandgap_mV);
+  return BN_CALIBRATION_PAYLOAD_LEN;
+}
+
+bool bn_calibration_unpack(const uint8_t* p, size_t len, bn_calibration_t* msg) {
+  if (len != BN_CALIBRATION_PAYLOAD_LEN) return false;
+  if (p[0] != BN_TYPE_CALIBRATION) return false;
+  msg->token = bn_get_u16(p + 1);
+  msg->offset_us_q4 = (int32_t)bn_get_u32(p + 3);
+  msg->scale_q16 = bn_get_u32(p + 7);
+  msg->min_range_mm = bn_get_u16(p + 11);
+  msg->max_range_mm = bn_get_u16(p + 13);
+  msg->max_jitter_mm = bn_get_u16(p + 15);
+  msg->max_speed_mm_per_s = bn_get_u16(p + 17);
+  msg->median_window = (uint8_t)p[19];
+  msg->bandgap_mV = bn_get_u16(p + 20);
+  return true;
+}
+
 int bn_host_link_check_payload(const uint8_t* payload, size_t len) {
   if (len == 0) return 0;
   switch (payload[0]) {
@@ -271,6 +301,8 @@ int bn_host_link_check_payload(const uint8_t* payload, size_t len) {
       return (len >= 16 && len <= 16) ? 1 : -1;
     case BN_TYPE_BEACON_CONFIG:
       return (len >= 6 && len <= 6) ? 1 : -1;
+    case BN_TYPE_CALIBRATION:
+      return (len >= 22 && len <= 22) ? 1 : -1;
     default:
       return 0;
   }

@@ -7,29 +7,13 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define BN_PROTOCOL_FINGERPRINT 0x9CAE9B85UL
+#include "bn_constants.h"  // timing and physics (BN_TIMING_*, BN_SOUND_*, ...)
+
+#define BN_PROTOCOL_FINGERPRINT 0x22D5D768UL
 #define BN_PROTOCOL_VERSION 1
 #define BN_HOST_LINK_MAX_PAYLOAD 64
 #define BN_RADIO_MAX_PAYLOAD 32
 #define BN_CAN_DEFAULT_BASE_ID 0x180
-
-// Timing contract (protocol/README.md), microseconds.
-// Beacon RX_DR interrupt to the rising edge of the SRF04 TRIG pulse. Fixed by a timer compare
-// on the beacon, long enough to read the payload over SPI and check the id.
-#define BN_TIMING_BEACON_BURST_LATENCY_US 800UL
-// SRF04 TRIG pulse width (datasheet minimum 10 us); the burst starts on the falling edge.
-#define BN_TIMING_TRIGGER_PULSE_US 10UL
-// Longest range the robot listens for; sets the capture window.
-#define BN_TIMING_MAX_RANGE_MM 6000UL
-// Added to the capture window for the SRF04's internal delays and calibration offsets.
-#define BN_TIMING_CAPTURE_MARGIN_US 1000UL
-// Quiet time after a capture window before the next ping, so reverberation from the previous
-// burst (a few metres of room echo) has died out.
-#define BN_TIMING_GUARD_US 10000UL
-// Default time per ping slot. The robot's minimum cycle is TX allowance (500 us) + burst
-// latency + capture window (max range at c(-10 C) + margin) + settle (100 us) + guard = 30.86
-// ms, so 31 ms; 8 beacons in round robin give 32 ranges/s per robot.
-#define BN_TIMING_SLOT_US 31000UL
 
 #define BN_RANGE_FLAGS_TEMPERATURE_MEASURED 0x01
 #define BN_RANGE_FLAGS_TEMPERATURE_OVERRIDE 0x02
@@ -54,6 +38,11 @@
 #define BN_ACK_RESULT_BAD_VALUE 2
 #define BN_ACK_RESULT_UNSUPPORTED 3
 
+#define BN_LOG_LEVEL_DEBUG 0
+#define BN_LOG_LEVEL_INFO 1
+#define BN_LOG_LEVEL_WARNING 2
+#define BN_LOG_LEVEL_ERROR 3
+
 #define BN_TYPE_PING 0x41
 #define BN_PING_PAYLOAD_LEN 5
 #define BN_TYPE_SYNC 0x42
@@ -77,6 +66,8 @@
 #define BN_CONFIG_PAYLOAD_LEN 16
 #define BN_TYPE_BEACON_CONFIG 0x11
 #define BN_BEACON_CONFIG_PAYLOAD_LEN 6
+#define BN_TYPE_CALIBRATION 0x12
+#define BN_CALIBRATION_PAYLOAD_LEN 22
 
 // PING (robot_to_beacon): Robot asks one beacon to fire. The robot's TX_DS interrupt for this
 // packet starts its time-of-flight clock.
@@ -154,7 +145,7 @@ typedef struct {
 
 // LOG (robot_to_host): A short human-readable message.
 typedef struct {
-  uint8_t level;  // 0 debug, 1 info, 2 warning, 3 error
+  uint8_t level;  // LOG_LEVEL value
   char text[49];
 } bn_log_t;
 
@@ -170,10 +161,12 @@ typedef struct {
 typedef struct {
   uint16_t token;
   uint8_t action;                   // 0 apply, 1 apply and start, 2 stop, 3 send STATUS
-  int16_t temperature_override_cC;  // -32768 = measure (no override); else -4000..8500
-  uint16_t
-      slot_us;  // time per ping, 0 = default; else 5000..65000. A slot shorter than the board's
-                // minimum cycle (30.86 ms at -10 C for 6 m, see timing slot_us) is stretched to it
+  int16_t temperature_override_cC;  // -32768 = measure (no override); else constants sound
+                                    // temperature_min_cC..temperature_max_cC
+  uint16_t slot_us;       // time per ping, 0 = default (constants timing default_slot_us); else
+                          // slot_min_us..slot_max_us. A slot shorter than the board's minimum cycle
+                          // (constants timing min_cycle_us, derived; never below the SRF04 trigger
+                          // interval) is stretched to it
   uint8_t beacon_ids[8];  // round-robin order; 0 = unused slot
 } bn_config_t;
 
@@ -181,8 +174,26 @@ typedef struct {
 typedef struct {
   uint16_t token;
   uint8_t beacon_id;        // 1..254
-  int16_t latency_trim_us;  // per-unit trim of the burst latency, -200..200
+  int16_t latency_trim_us;  // per-unit trim of the burst latency, -500..500 (the burst then leaves
+                            // 300..1300 us after the PING's RX_DR)
 } bn_beacon_config_t;
+
+// CALIBRATION (host_to_robot): The robot's range calibration, gates and ADC reference, as
+// `beaconnav calibrate` fits them. Checked whole, applied and stored in EEPROM whole, then
+// ACKed (BAD_VALUE names the first offending field; nothing changes then).
+typedef struct {
+  uint16_t token;
+  int32_t offset_us_q4;  // time-of-flight offset subtracted before conversion, -10000..10000 [value
+                         // * 2^4]
+  uint32_t scale_q16;    // range = c(T) * (tof - offset) * scale; 0.5..2.0 [value * 2^16]
+  uint16_t min_range_mm;        // shorter ranges are rejected; below max_range_mm
+  uint16_t max_range_mm;        // longer ranges are rejected
+  uint16_t max_jitter_mm;       // 0 = no jitter gate
+  uint16_t max_speed_mm_per_s;  // the jitter allowance grows by this per second
+  uint8_t median_window;        // 1 = off, else 3 or 5
+  uint16_t bandgap_mV;          // this board's 1.1 V bandgap, for AVCC (TMP36); constants analog
+                                // bandgap_min_mV..bandgap_max_mV
+} bn_calibration_t;
 
 // pack: writes the type byte and fields; returns the payload length, 0 if cap is short.
 // unpack: false if the length or type byte is wrong.
@@ -208,6 +219,8 @@ size_t bn_config_pack(const bn_config_t* msg, uint8_t* payload, size_t cap);
 bool bn_config_unpack(const uint8_t* payload, size_t len, bn_config_t* msg);
 size_t bn_beacon_config_pack(const bn_beacon_config_t* msg, uint8_t* payload, size_t cap);
 bool bn_beacon_config_unpack(const uint8_t* payload, size_t len, bn_beacon_config_t* msg);
+size_t bn_calibration_pack(const bn_calibration_t* msg, uint8_t* payload, size_t cap);
+bool bn_calibration_unpack(const uint8_t* payload, size_t len, bn_calibration_t* msg);
 
 // Host-link payload check: 1 known type and valid length, 0 unknown type, -1 bad length.
 int bn_host_link_check_payload(const uint8_t* payload, size_t len);

@@ -3,50 +3,11 @@
 namespace bn {
 namespace {
 
-// K = 331300^2 * 2^64 / (27315 * 10^12), rounded: k_q32^2 = K * (27315 + T_cC).
-// (331.3 m/s = 331300 mm/s; 273.15 C = 27315 cC; 10^12 turns (mm/s)^2 into (mm/us)^2.)
-const uint64_t kSquaredSpeedPerKelvin_cC = 74124433865631ull;
-const int32_t kZeroCelsius_cC = 27315;
-
-uint64_t isqrt64(uint64_t value) {
-  uint64_t remainder = value;
-  uint64_t root = 0;
-  uint64_t bit = 1ull << 62;
-  while (bit > remainder) bit >>= 2;
-  while (bit != 0) {
-    if (remainder >= root + bit) {
-      remainder -= root + bit;
-      root = (root >> 1) + bit;
-    } else {
-      root >>= 1;
-    }
-    bit >>= 2;
-  }
-  return root;
-}
-
-int16_t clamp_temperature_cC(int16_t temperature_cC) {
-  if (temperature_cC < kRangingMinTemperature_cC) return kRangingMinTemperature_cC;
-  if (temperature_cC > kRangingMaxTemperature_cC) return kRangingMaxTemperature_cC;
-  return temperature_cC;
-}
-
 int32_t abs32(int32_t value) {
   return value < 0 ? -value : value;
 }
 
 }  // namespace
-
-uint32_t mm_per_us_q32(int16_t temperature_cC) {
-  const int32_t kelvin_cC = kZeroCelsius_cC + clamp_temperature_cC(temperature_cC);
-  return static_cast<uint32_t>(
-      isqrt64(kSquaredSpeedPerKelvin_cC * static_cast<uint64_t>(kelvin_cC)));
-}
-
-uint32_t speed_of_sound_mm_per_s(int16_t temperature_cC) {
-  return static_cast<uint32_t>((static_cast<uint64_t>(mm_per_us_q32(temperature_cC)) * 1000000u) >>
-                               32);
-}
 
 int32_t tof_to_range_mm_q4(int32_t tof_us_q4, uint32_t mm_per_us_q32) {
   const bool negative = tof_us_q4 < 0;
@@ -55,14 +16,6 @@ int32_t tof_to_range_mm_q4(int32_t tof_us_q4, uint32_t mm_per_us_q32) {
   const uint64_t product = static_cast<uint64_t>(magnitude_q4) * mm_per_us_q32 + (1ull << 31);
   const int32_t range_mm_q4 = static_cast<int32_t>(product >> 32);
   return negative ? -range_mm_q4 : range_mm_q4;
-}
-
-uint32_t travel_time_us(uint32_t range_mm, uint32_t speed_mm_per_s) {
-  // Whole mm/ms, rounded down, so the time is never short; avoids 64-bit division on the AVR.
-  uint32_t speed_mm_per_ms = speed_mm_per_s / 1000u;
-  if (speed_mm_per_ms == 0) speed_mm_per_ms = 1;
-  if (range_mm > 4000000u) range_mm = 4000000u;  // keeps range_mm * 1000 in 32 bits
-  return (range_mm * 1000u + speed_mm_per_ms - 1u) / speed_mm_per_ms;
 }
 
 RangeCalibration default_range_calibration() {
@@ -75,7 +28,7 @@ RangeCalibration default_range_calibration() {
 RangeGates default_range_gates() {
   RangeGates gates;
   gates.min_range_mm = 100;
-  gates.max_range_mm = 6000;
+  gates.max_range_mm = static_cast<uint16_t>(BN_RANGE_CAPTURE_MAX_MM);
   gates.max_jitter_mm = 150;
   gates.max_speed_mm_per_s = 2000;
   gates.median_window = 1;
@@ -90,7 +43,7 @@ bool range_gates_valid(const RangeGates& gates) {
 
 RangeConverter::RangeConverter()
     : calibration_(default_range_calibration()),
-      temperature_cC_(2000),
+      temperature_cC_(static_cast<int16_t>(BN_SOUND_DEFAULT_TEMPERATURE_cC)),
       k_q32_(0),
       speed_mm_per_s_(0) {
   update();

@@ -5,18 +5,13 @@ namespace {
 
 const uint8_t kAllBeacons = 255;
 const int16_t kNoOverride = -32768;
-// Arrivals are latched by the capture ISR a few us after their edge; wait this long after the
-// window closes before deciding, so an edge just inside the window is already queued.
-const uint32_t kCaptureSettleUs = 100u;
-// Allowance from send_no_ack() to TX_DS used by min_cycle_us() (PLL settle 130 us + air time).
-const uint32_t kTxAllowanceUs = 500u;
 const uint16_t kClockStallPolls = 10000u;
 // The protocol's timing macros are unsigned long (64-bit on the test host).
 const uint32_t kBurstLatencyUs = static_cast<uint32_t>(BN_TIMING_BEACON_BURST_LATENCY_US);
 // The SRF04 starts its burst on the falling edge of TRIG (protocol/README.md timing contract).
 const uint32_t kTriggerPulseUs = static_cast<uint32_t>(BN_TIMING_TRIGGER_PULSE_US);
 const uint32_t kCaptureMarginUs = static_cast<uint32_t>(BN_TIMING_CAPTURE_MARGIN_US);
-const uint32_t kDefaultSlotUs = static_cast<uint32_t>(BN_TIMING_SLOT_US);
+const uint32_t kDefaultSlotUs = static_cast<uint32_t>(BN_TIMING_DEFAULT_SLOT_US);
 
 void bump(uint16_t* counter) {
   if (*counter != 0xFFFFu) ++*counter;
@@ -33,8 +28,8 @@ ScheduleConfig default_schedule_config() {
   for (uint8_t i = 0; i < kMaxScheduledBeacons; ++i) {
     schedule.beacon_ids[i] = static_cast<uint8_t>(i + 1u);
   }
-  schedule.slot_us = static_cast<uint16_t>(BN_TIMING_SLOT_US);
-  schedule.max_range_mm = static_cast<uint16_t>(BN_TIMING_MAX_RANGE_MM);
+  schedule.slot_us = static_cast<uint16_t>(BN_TIMING_DEFAULT_SLOT_US);
+  schedule.max_range_mm = static_cast<uint16_t>(BN_RANGE_CAPTURE_MAX_MM);
   schedule.guard_us = static_cast<uint16_t>(BN_TIMING_GUARD_US);
   schedule.robot_id = 1;
   return schedule;
@@ -54,7 +49,7 @@ bool schedule_config_valid(const ScheduleConfig& schedule) {
     if (schedule.beacon_ids[i] == kAllBeacons) return false;
   }
   if (scheduled_beacon_count(schedule) == 0) return false;
-  if (schedule.slot_us != 0 && schedule.slot_us < 5000u) return false;
+  if (schedule.slot_us != 0 && schedule.slot_us < BN_TIMING_SLOT_MIN_US) return false;
   if (schedule.max_range_mm < 500u || schedule.max_range_mm > 15000u) return false;
   return true;
 }
@@ -71,7 +66,6 @@ RobotScheduler::RobotScheduler(Clock& clock, Radio& radio, UltrasonicReceiver& r
       converter_(),
       counters_(),
       ping_started_us_(0),
-      armed_at_us_(0),
       tx_done_us_(0),
       burst_at_us_(0),
       window_close_us_(0),
@@ -191,13 +185,24 @@ void RobotScheduler::stop() {
   state_ = kStopped;
 }
 
+bool RobotScheduler::idle_for_us(uint32_t duration_us) const {
+  if (state_ == kStopped) return true;
+  if (state_ != kWaitingForSlot) return false;
+  // Strictly before the next ping is due: time_reached() would be true at the due time itself.
+  return !time_reached(clock_.now_us() + duration_us, next_ping_us_);
+}
+
 uint32_t RobotScheduler::capture_window_us() const {
   return travel_time_us(schedule_.max_range_mm, converter_.speed_mm_per_s()) + kCaptureMarginUs;
 }
 
 uint32_t RobotScheduler::min_cycle_us() const {
-  return kTxAllowanceUs + kBurstLatencyUs + capture_window_us() + kCaptureSettleUs +
-         schedule_.guard_us;
+  const uint32_t speed_mm_per_s = converter_.speed_mm_per_s() < kDesignSpeedMmPerS
+                                      ? converter_.speed_mm_per_s()
+                                      : kDesignSpeedMmPerS;
+  const uint32_t floor_us =
+      ping_cycle_floor_us(schedule_.max_range_mm, schedule_.guard_us, speed_mm_per_s);
+  return floor_us > kTriggerIntervalUs ? floor_us : kTriggerIntervalUs;
 }
 
 uint32_t RobotScheduler::cycle_us() const {
@@ -245,7 +250,6 @@ void RobotScheduler::poll() {
       } else if (time_reached(now_us, ping_started_us_ + kTxDoneTimeoutUs)) {
         bump(&counters_.radio_tx_failures);
         if (consecutive_tx_failures_ < 0xFFu) ++consecutive_tx_failures_;
-        wait_for_receiver_recovery();
         emit_timeout(ping_started_us_, BN_TIMEOUT_REASON_RADIO_TX_FAILED);
         ++seq_;
         state_ = kWaitingForSlot;
@@ -280,7 +284,6 @@ void RobotScheduler::send_next_ping(uint32_t now_us) {
   // Anything still queued belongs to the previous ping's guard time.
   classify_arrivals();
   receiver_.arm();
-  armed_at_us_ = now_us;
 
   bn_ping_t ping;
   ping.beacon_id = beacon_id;
@@ -292,7 +295,6 @@ void RobotScheduler::send_next_ping(uint32_t now_us) {
   if (len == 0 || !radio_.send_no_ack(payload, static_cast<uint8_t>(len))) {
     bump(&counters_.radio_tx_failures);
     if (consecutive_tx_failures_ < 0xFFu) ++consecutive_tx_failures_;
-    wait_for_receiver_recovery();
     emit_timeout(now_us, BN_TIMEOUT_REASON_RADIO_TX_FAILED);
     ++seq_;
     return;  // stays in kWaitingForSlot; the next slot tries the next beacon
@@ -343,11 +345,6 @@ void RobotScheduler::drain_radio() {
   }
 }
 
-void RobotScheduler::wait_for_receiver_recovery() {
-  const uint32_t ready_us = armed_at_us_ + kReceiverRecoveryUs;
-  if (static_cast<int32_t>(ready_us - next_ping_us_) > 0) next_ping_us_ = ready_us;
-}
-
 void RobotScheduler::emit_timeout(uint32_t t_us, uint8_t reason) {
   bump(&counters_.range_timeouts);
   bn_range_timeout_t timeout;
@@ -364,7 +361,6 @@ void RobotScheduler::finish_ping() {
   state_ = kWaitingForSlot;
 
   if (arrivals_in_window_ == 0) {
-    wait_for_receiver_recovery();
     emit_timeout(tx_done_us_, BN_TIMEOUT_REASON_NO_BURST);
     ++seq_;
     return;

@@ -9,8 +9,10 @@
 //   at window close: first arrival in the window -> ranging gates -> RANGE (later arrivals in
 //                    the same window are echoes: flag ECHO_IGNORED), none -> RANGE_TIMEOUT
 //   guard: no PING for guard_us so reverberation dies out; arrivals now are counted as late
-//   next PING at max(ping_start + slot_us, window close + guard_us), and after a window without
-//   any edge no sooner than kReceiverRecoveryUs after that window's arm() (SRF04 timeout)
+//   next PING at max(ping_start + cycle, window close + guard_us), where the cycle is slot_us
+//   but never less than min_cycle_us() or the SRF04's trigger interval (50 ms, protocol timing
+//   receiver_trigger_interval_us), which also outlasts the SRF04's ~36 ms timeout after a
+//   window without any edge
 //
 // tof_us = arrival - tx_done - BN_TIMING_BEACON_BURST_LATENCY_US - calibration offset. The
 // beacon's own trim (BEACON_CONFIG.latency_trim_us) makes its burst leave on time, so the robot
@@ -54,12 +56,42 @@ struct RobotSchedulerCounters {
 const uint32_t kTxDoneTimeoutUs = 2000u;
 // This many radio failures in a row -> unhealthy: the watchdog is no longer kicked.
 const uint8_t kMaxConsecutiveTxFailures = 8;
-// The SRF04 receiver holds ECHO high for ~36 ms (its datasheet timeout) after an arm() that heard
-// nothing, and cannot be re-armed before. After a window without any edge, the next PING waits
-// until this long after that arm(), rather than losing the next beacon's window too.
-const uint32_t kReceiverRecoveryUs = 38000u;
 // Temperature used when there is neither a sensor reading nor a host override.
-const int16_t kDefaultTemperature_cC = 2000;
+const int16_t kDefaultTemperature_cC = static_cast<int16_t>(BN_SOUND_DEFAULT_TEMPERATURE_cC);
+
+// Arrivals are latched by the capture ISR a few us after their edge; wait this long after the
+// window closes before deciding, so an edge just inside the window is already queued.
+const uint32_t kCaptureSettleUs = static_cast<uint32_t>(BN_TIMING_CAPTURE_SETTLE_US);
+
+// The receiver SRF04 takes no trigger sooner than this after the previous one (Devantech).
+const uint32_t kTriggerIntervalUs = static_cast<uint32_t>(BN_TIMING_RECEIVER_TRIGGER_INTERVAL_US);
+
+// The shortest time one ping's radio and sound take: TX allowance (send to TX_DS) + burst
+// latency + capture window (max_range_mm at speed_mm_per_s, + margin) + capture settle + guard.
+constexpr uint32_t ping_cycle_floor_us(uint32_t max_range_mm, uint32_t guard_us,
+                                       uint32_t speed_mm_per_s) {
+  return static_cast<uint32_t>(BN_TIMING_TX_ALLOWANCE_US) +
+         static_cast<uint32_t>(BN_TIMING_BEACON_BURST_LATENCY_US) +
+         travel_time_us(max_range_mm, speed_mm_per_s) +
+         static_cast<uint32_t>(BN_TIMING_CAPTURE_MARGIN_US) + kCaptureSettleUs + guard_us;
+}
+
+// For the default schedule (spec range and guard) at the design temperature: the ping's floor,
+// and the minimum cycle, which is never below the receiver's trigger interval. min_cycle_us()
+// returns kMinCycleUs at any temperature at or above the design one. protocol/gen/derived.py
+// makes the same numbers with the same arithmetic; they must agree, and the default slot must
+// fit.
+constexpr uint32_t kPingFloorUs =
+    ping_cycle_floor_us(static_cast<uint32_t>(BN_RANGE_CAPTURE_MAX_MM),
+                        static_cast<uint32_t>(BN_TIMING_GUARD_US), kDesignSpeedMmPerS);
+constexpr uint32_t kMinCycleUs =
+    kPingFloorUs > kTriggerIntervalUs ? kPingFloorUs : kTriggerIntervalUs;
+static_assert(kPingFloorUs == BN_TIMING_PING_FLOOR_US,
+              "C++ and protocol/gen/derived.py disagree on the ping floor");
+static_assert(kMinCycleUs == BN_TIMING_MIN_CYCLE_US,
+              "C++ and protocol/gen/derived.py disagree on the minimum cycle");
+static_assert(BN_TIMING_DEFAULT_SLOT_US >= kMinCycleUs,
+              "the spec's default slot is shorter than the minimum cycle");
 
 class RobotScheduler {
  public:
@@ -102,9 +134,15 @@ class RobotScheduler {
   void poll();
 
   State state() const { return state_; }
+  // True if nothing is timed in the next duration_us: stopped, or waiting for a slot with the
+  // next ping at least that far off. The board does blocking work (the ~4 ms temperature read)
+  // only then, so it never delays a ping or a capture.
+  bool idle_for_us(uint32_t duration_us) const;
   const RobotSchedulerCounters& counters() const { return counters_; }
-  // Time one ping takes at the current temperature without the slot: TX allowance + latency +
-  // capture window + guard.
+  // Shortest time per ping: ping_cycle_floor_us() for this schedule's range and guard at the
+  // slower sound of the current and the design temperature (so the ranging rate does not follow
+  // the temperature), but never below kTriggerIntervalUs. kMinCycleUs for the default schedule
+  // at or above the design temperature.
   uint32_t min_cycle_us() const;
   // Effective time per ping: max(slot_us, min_cycle_us()).
   uint32_t cycle_us() const;
@@ -115,7 +153,6 @@ class RobotScheduler {
   void classify_arrivals();
   void drain_radio();
   void emit_timeout(uint32_t t_us, uint8_t reason);
-  void wait_for_receiver_recovery();
   uint8_t temperature_flags() const;
   uint8_t filter_index(uint8_t beacon_id) const;
   uint32_t capture_window_us() const;
@@ -131,7 +168,6 @@ class RobotScheduler {
   RangeFilter filters_[kMaxScheduledBeacons];
   RobotSchedulerCounters counters_;
   uint32_t ping_started_us_;
-  uint32_t armed_at_us_;
   uint32_t tx_done_us_;
   uint32_t burst_at_us_;
   uint32_t window_close_us_;

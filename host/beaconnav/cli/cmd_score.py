@@ -17,52 +17,116 @@ from pathlib import Path
 
 import numpy as np
 
-from beaconnav.cli.argtypes import finite_non_negative_float, finite_positive_float
+from beaconnav.cli.argtypes import (
+    add_budget_arguments,
+    add_engine_arguments,
+    finite_non_negative_float,
+    finite_positive_float,
+    int_in,
+    non_negative_int,
+    with_budget,
+)
 from beaconnav.deployment import load_deployment
 from beaconnav.errors import BeaconnavError
-from beaconnav.fileio import atomic_write, write_text_atomic
+from beaconnav.fileio import atomic_write, check_run_files, write_text_atomic
 from beaconnav.localize.score import (
+    DEFAULT_PING_PERIOD_S,
     Score,
     Truth,
-    bound_along_truth,
+    bound_for_truth,
     parse_poses,
     parse_truth,
     read_json_lines,
     score_run,
 )
 
+#: What runs a --runs job without --scheduler / --workers (beaconnav.engine's rule).
+ENGINE_DEFAULT = "in-process below 16 recordings, else one per CPU"
+
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = subparsers.add_parser(
         "score",
-        help="compare localiser poses with the truth: RMSE, p95, per-waypoint, PCRB",
         description="Score a localisation run (poses.jsonl) against a truth file.",
     )
-    parser.add_argument("--truth", required=True, help="truth JSON lines (poses + waypoints)")
-    parser.add_argument("--poses", required=True, help="localiser output JSON lines")
+    parser.add_argument("--truth", help="truth JSON lines (poses + waypoints)")
+    parser.add_argument("--poses", help="localiser output JSON lines")
+    folder = parser.add_argument_group(
+        "a folder of recordings (localised and scored in parallel on Dask)"
+    )
+    folder.add_argument(
+        "--runs",
+        metavar="DIR",
+        help="localise every DIR/NAME.bin with --deployment and score it against "
+        "DIR/NAME.truth.jsonl (or NAME.jsonl) instead of --truth/--poses",
+    )
+    folder.add_argument(
+        "--particles", type=int_in(100, 1_000_000), default=2000, help="filter particles"
+    )
+    folder.add_argument("--seed", type=non_negative_int, default=0, help="filter seed")
+    add_engine_arguments(folder, ENGINE_DEFAULT)
     parser.add_argument("--deployment", help="deployment.yaml: adds error / PCRB")
     parser.add_argument("--map", help="floor plan for the bound's line of sight")
     parser.add_argument("--png", help="plot of path, estimate and error")
-    parser.add_argument("--json", help="write the scores as JSON here")
+    parser.add_argument(
+        "--json", action="store_true", help="print the scores as one JSON object (no report)"
+    )
+    parser.add_argument("--json-out", metavar="FILE", help="write the scores as JSON to FILE")
     parser.add_argument(
         "--ping-period-s",
         type=finite_positive_float,
-        default=0.031,
-        help="bound: one beacon per slot (0.031)",
+        help=f"bound: one beacon per slot (default {DEFAULT_PING_PERIOD_S:g} s, the board's); "
+        "given, it (like --schedule) replaces a simulated truth's recorded pings",
     )
     parser.add_argument(
-        "--range-sigma-m", type=finite_non_negative_float, default=0.01, help="bound: sigma at 0 m"
+        "--schedule",
+        type=_schedule,
+        help="bound: beacon ids the board pinged in turn, e.g. 3,1,2 (real runs; a simulated "
+        "truth records its pings; default: the deployment's first 8)",
+    )
+    parser.add_argument(
+        "--range-sigma-m",
+        type=finite_non_negative_float,
+        help="bound: sigma at 0 m (default: the truth's recorded noise, else 0.01)",
     )
     parser.add_argument(
         "--range-sigma-per-m",
         type=finite_non_negative_float,
-        default=0.002,
-        help="bound: sigma growth per metre",
+        help="bound: sigma growth per metre (default: the truth's recorded noise, else 0.002)",
     )
-    parser.set_defaults(func=run)
+    add_budget_arguments(parser, "max_cells", "max_samples", "max_duration_s")
+    parser.set_defaults(func=with_budget(run))
+
+
+def _schedule(text: str) -> tuple[int, ...]:
+    try:
+        ids = tuple(int(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a list of beacon ids (3,1,2)") from None
+    if not ids or any(i < 0 for i in ids):
+        raise argparse.ArgumentTypeError(f"{text!r}: beacon ids are non-negative integers")
+    return ids
 
 
 def run(args: argparse.Namespace) -> int:
+    from beaconnav.maps.mapio import map_input_files
+
+    if args.runs is not None:
+        from beaconnav.cli.score_runs import run_folder
+
+        return run_folder(args)
+    if args.truth is None or args.poses is None:
+        raise BeaconnavError("give --truth and --poses (one run), or --runs DIR (a folder)")
+
+    check_run_files(
+        {
+            "--truth": args.truth,
+            "--poses": args.poses,
+            "--deployment": args.deployment,
+            "--map": map_input_files(args.map),
+        },
+        {"--json-out": (args.json_out, "json"), "--png": (args.png, "png")},
+    )
     truth_lines = read_json_lines(args.truth, "truth", ("t", "x", "y", "theta_deg"))
     pose_lines = read_json_lines(args.poses, "poses", ("t", "x", "y"))
     for lines in (truth_lines, pose_lines):
@@ -73,15 +137,16 @@ def run(args: argparse.Namespace) -> int:
     bound = None
     deployment = None
     if args.deployment is not None:
-        if not args.ping_period_s > 0:
+        if args.ping_period_s is not None and not args.ping_period_s > 0:
             raise BeaconnavError("--ping-period-s must be > 0")
         deployment = load_deployment(args.deployment)
         from beaconnav.cli.cmd_localize import load_localizer_map
 
-        bound = bound_along_truth(
+        bound = bound_for_truth(
             truth,
             deployment,
-            load_localizer_map(args.map),
+            load_localizer_map(args.map, deployment),
+            schedule=args.schedule,
             ping_period_s=args.ping_period_s,
             sigma0_m=args.range_sigma_m,
             sigma_per_m=args.range_sigma_per_m,
@@ -90,11 +155,16 @@ def run(args: argparse.Namespace) -> int:
         score = score_run(truth, estimates, bound)
     except ValueError as error:
         raise BeaconnavError(f"{args.poses}: {error}") from None
-    print(report(score))
-    if args.json is not None:
-        write_text_atomic(args.json, json.dumps(score.to_json_dict(), indent=2) + "\n")
+    numbers = json.dumps(score.to_json_dict(), indent=2) + "\n"
+    if args.json_out is not None:
+        write_text_atomic(args.json_out, numbers)
     if args.png is not None:
         plot_score(Path(args.png), truth, estimates, score, deployment)
+    if args.json:
+        print(numbers, end="")
+        return 0
+    print(report(score))
+    if args.png is not None:
         print(f"wrote {args.png}")
     return 0
 

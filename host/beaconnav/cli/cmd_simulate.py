@@ -4,49 +4,63 @@
         --seed 1 --out run.bin --truth truth.jsonl --jitter-mm 10 --outlier-prob 0.1
 
 ``run.bin`` is what the robot board would have sent (replay it with ``--replay run.bin`` or
-look at it with ``beaconnav decode run.bin``); ``truth.jsonl`` has the true pose at every
-odometry tick ``{"t", "x", "y", "theta_deg"}`` and a marker ``{"t", "waypoint", "x", "y"}``
-when each waypoint is reached.
+look at it with ``beaconnav decode run.bin``); ``truth.jsonl`` starts with the run's true
+parameters ``{"world": {...}}`` (noise, schedule, cycle, seed) and has the true pose at every
+odometry tick ``{"t", "x", "y", "theta_deg"}``, a marker ``{"t", "waypoint", "x", "y"}`` when
+each waypoint is reached and one line per ping ``{"t", "ping": beacon_id, "seq", "outcome",
+"reported", "true_range_m"}``. The world is ``beaconnav.sim``, the same one the benchmarks use.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 
 from beaconnav.cli.argtypes import (
+    add_budget_arguments,
     finite_non_negative_float,
     finite_positive_float,
+    float_in,
+    int_in,
     non_negative_int,
     probability,
+    seed,
+    with_budget,
 )
-from beaconnav.deployment import load_deployment
+from beaconnav.deployment import (
+    Deployment,
+    check_beacons_on_map,
+    check_radio_ids,
+    load_deployment,
+)
 from beaconnav.errors import BeaconnavError
-from beaconnav.fileio import write_files_atomic
-from beaconnav.protocol import TIMING_US
-from beaconnav.sim.simulator import (
-    CLOCK_MODULUS_US,
+from beaconnav.fileio import check_run_files, write_files_atomic
+from beaconnav.limits import MAX_ODOMETRY_HZ
+from beaconnav.motion import OdometryNoise
+from beaconnav.protocol.constants import (
+    TIMING_DEFAULT_SLOT_US,
+    TIMING_SLOT_MAX_US,
+    TIMING_SLOT_MIN_US,
+)
+from beaconnav.sim.noise import SimRangeNoise
+from beaconnav.sim.schedule import (
     MAX_SCHEDULED_BEACONS,
-    SLOT_US_MAX,
-    SLOT_US_MIN,
-    OdometryNoiseKnobs,
-    RangeNoiseKnobs,
-    SimConfig,
     board_cycle_us,
     check_schedule,
     default_schedule,
-    simulate,
 )
-from beaconnav.sim.world import load_world
+from beaconnav.sim.simulator import CLOCK_MODULUS_US, SimConfig, simulate
+from beaconnav.sim.world import World, world_from_plan, world_without_map
 
 
 def _schedule(text: str) -> tuple[int, ...]:
     try:
-        ids = tuple(int(part) for part in text.split(","))
-    except ValueError:
+        ids = tuple(int_in(1, 254)(part) for part in text.split(","))
+    except (ValueError, argparse.ArgumentTypeError):
         raise argparse.ArgumentTypeError(
-            f"{text!r} is not a list of beacon ids separated by commas"
+            f"{text!r} is not a list of beacon ids 1..254 separated by commas"
         ) from None
     if not 1 <= len(ids) <= MAX_SCHEDULED_BEACONS:
         raise argparse.ArgumentTypeError(
@@ -60,9 +74,9 @@ def _slot_us(text: str) -> int:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of us") from None
-    if not SLOT_US_MIN <= value <= SLOT_US_MAX:
+    if not TIMING_SLOT_MIN_US <= value <= TIMING_SLOT_MAX_US:
         raise argparse.ArgumentTypeError(
-            f"{text} is outside the CONFIG range {SLOT_US_MIN}..{SLOT_US_MAX} us"
+            f"{text} is outside the CONFIG range {TIMING_SLOT_MIN_US}..{TIMING_SLOT_MAX_US} us"
         )
     return value
 
@@ -76,11 +90,10 @@ def _clock_us(text: str) -> int:
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     defaults = SimConfig()
-    noise = RangeNoiseKnobs()
-    odometry = OdometryNoiseKnobs()
+    noise = SimRangeNoise()
+    odometry = OdometryNoise()
     parser = subparsers.add_parser(
         "simulate",
-        help="simulate a robot run: host-link bytes plus the true path",
         description=(
             "Drive a simulated robot along a path among the deployment's beacons and write the "
             "raw host-link bytes the robot board would send (real frames: RANGE, "
@@ -90,17 +103,28 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument("--map", help="floor plan (ROS map_server or plain YAML); walls block")
     parser.add_argument("--path", required=True, help="path file (waypoints, visited in order)")
     parser.add_argument("--deployment", required=True, help="deployment.yaml (the beacons)")
-    parser.add_argument(
-        "--seed", type=non_negative_int, default=0, help="random seed >= 0 (default 0)"
-    )
+    parser.add_argument("--seed", type=seed, default=0, help="random seed 0..2^32-1 (default 0)")
     parser.add_argument("--out", required=True, help="raw host-link byte file to write")
     parser.add_argument("--truth", required=True, help="truth JSON-lines file to write")
+    parser.add_argument(
+        "--scene-out",
+        help="also write the run as a scene for the firmware-in-the-loop simulator "
+        "(hardware/sim: the real images instead of this world's model of the board)",
+    )
     group = parser.add_argument_group("range noise")
     group.add_argument(
         "--jitter-mm",
         type=finite_non_negative_float,
-        default=noise.jitter_mm,
-        help=f"Gaussian range noise sigma (default {noise.jitter_mm:g})",
+        default=noise.sigma0_m * 1000.0,
+        help="Gaussian range noise sigma at zero range, sigma0 "
+        f"(default {noise.sigma0_m * 1000.0:g})",
+    )
+    group.add_argument(
+        "--jitter-per-m",
+        type=finite_non_negative_float,
+        default=noise.sigma_per_m,
+        help="growth of the range sigma with range: sigma = sigma0 + k * range "
+        f"(k, mm per mm; default {noise.sigma_per_m:g})",
     )
     group.add_argument(
         "--nlos-prob",
@@ -111,8 +135,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     group.add_argument(
         "--nlos-mean-mm",
         type=finite_positive_float,
-        default=noise.nlos_mean_mm,
-        help=f"mean extra length of an NLOS range (default {noise.nlos_mean_mm:g})",
+        default=noise.nlos_mean_m * 1000.0,
+        help=f"mean extra length of an NLOS range (default {noise.nlos_mean_m * 1000.0:g})",
     )
     group.add_argument(
         "--dropout",
@@ -124,11 +148,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--outlier-prob",
         type=probability,
         default=noise.outlier_prob,
-        help="probability of a range uniform in 0..max_range (default 0)",
+        help="probability of a range uniform over the capture window (default 0); "
+        "nlos-prob + outlier-prob <= 1",
     )
     group.add_argument(
         "--dead-beacon",
-        type=int,
+        type=int_in(1, 254),
         action="append",
         default=[],
         metavar="ID",
@@ -157,17 +182,18 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     group.add_argument(
         "--odometry-hz",
-        type=finite_positive_float,
+        type=float_in(0.0, MAX_ODOMETRY_HZ, low_open=True),
         default=defaults.odometry_hz,
-        help=f"ODOMETRY frames per second (default {defaults.odometry_hz:g})",
+        help=f"ODOMETRY frames per second, at most {MAX_ODOMETRY_HZ:g} "
+        f"(default {defaults.odometry_hz:g})",
     )
     group.add_argument(
         "--slot-us",
         type=_slot_us,
-        default=int(TIMING_US["slot_us"]),
-        help=f"time per ping slot, {SLOT_US_MIN}..{SLOT_US_MAX} as in CONFIG; a slot shorter "
-        "than the board's minimum cycle is stretched to it, as the board does (default: the "
-        "protocol's slot_us)",
+        default=TIMING_DEFAULT_SLOT_US,
+        help=f"time per ping slot, {TIMING_SLOT_MIN_US}..{TIMING_SLOT_MAX_US} as in CONFIG; a "
+        "slot shorter than the board's minimum cycle is stretched to it, as the board does "
+        f"(default {TIMING_DEFAULT_SLOT_US}, the spec's default_slot_us)",
     )
     group.add_argument(
         "--schedule",
@@ -189,12 +215,46 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         default=0,
         help="robot clock at the start, 0..2^32-1 (to exercise its 2^32 us wrap)",
     )
-    parser.set_defaults(func=run)
+    add_budget_arguments(parser, "max_cells", "max_samples", "max_duration_s")
+    parser.set_defaults(func=with_budget(run))
+
+
+def _scene_text(deployment: Deployment, world: World, config: SimConfig) -> str:
+    import yaml
+
+    from beaconnav.sim.scene import firmware_scene, scene_duration_s, scene_notes
+
+    for note in scene_notes(config):
+        print(f"beaconnav simulate: --scene-out: {note}", file=sys.stderr)
+    scene = firmware_scene(deployment, world, config)
+    header = (
+        "# beaconnav-sim scene (hardware/sim/README.md), written by beaconnav simulate.\n"
+        f"# Run it: build/sim/beaconnav-sim --scene FILE --duration-s {scene_duration_s(scene):g}\n"
+    )
+    return header + yaml.safe_dump(scene, sort_keys=False, default_flow_style=None)
 
 
 def run(args: argparse.Namespace) -> int:
+    from beaconnav.maps.mapio import load_map, map_input_files
+    from beaconnav.maps.paths import load_path
+
+    check_run_files(
+        {"--deployment": args.deployment, "--path": args.path, "--map": map_input_files(args.map)},
+        {
+            "--out": (args.out, "host-link"),
+            "--truth": (args.truth, "truth"),
+            "--scene-out": (args.scene_out, "scene"),
+        },
+    )
     deployment = load_deployment(args.deployment)
-    world = load_world(args.path, args.map)
+    check_radio_ids(deployment, "simulate a robot board's radio traffic")
+    spec = load_path(args.path)
+    if args.map is not None:
+        plan = load_map(args.map)
+        check_beacons_on_map(deployment, plan.bounds, plan.name)
+        world = world_from_plan(plan, spec)
+    else:
+        world = world_without_map(spec)
     ids = deployment.beacon_ids()
     if args.schedule is not None:
         schedule = tuple(args.schedule)
@@ -229,23 +289,31 @@ def run(args: argparse.Namespace) -> int:
         receiver_height_m=args.receiver_height_m,
         clock_start_us=args.clock_start_us,
         schedule=schedule,
-        ranges=RangeNoiseKnobs(
-            jitter_mm=args.jitter_mm,
+        ranges=SimRangeNoise(
+            sigma0_m=args.jitter_mm / 1000.0,
+            sigma_per_m=args.jitter_per_m,
             nlos_prob=args.nlos_prob,
-            nlos_mean_mm=args.nlos_mean_mm,
+            nlos_mean_m=args.nlos_mean_mm / 1000.0,
             dropout=args.dropout,
             outlier_prob=args.outlier_prob,
             dead_beacons=tuple(args.dead_beacon),
         ),
-        odometry=OdometryNoiseKnobs(*args.alpha),
+        odometry=OdometryNoise(*args.alpha),
     )
     started = time.perf_counter()
     result = simulate(deployment, world, config)
+    wire = result.wire()
     elapsed_s = time.perf_counter() - started
-    # Both or neither: a run without its truth (or the reverse) is useless and misleading.
-    write_files_atomic({args.out: result.wire, args.truth: result.truth_text()})
+    outputs: dict[str | os.PathLike[str], str | bytes] = {
+        args.out: wire,
+        args.truth: result.truth_text(),
+    }
+    if args.scene_out is not None:
+        outputs[args.scene_out] = _scene_text(deployment, world, config)
+    # All or none: a run without its truth (or the reverse) is useless and misleading.
+    write_files_atomic(outputs)
     print(
-        f"beaconnav simulate: {result.summary()}; {len(result.wire)} bytes to {args.out}; "
+        f"beaconnav simulate: {result.summary()}; {len(wire)} bytes to {args.out}; "
         f"{elapsed_s:.2f} s ({result.duration_s / max(elapsed_s, 1e-9):.0f}x real time)",
         file=sys.stderr,
     )

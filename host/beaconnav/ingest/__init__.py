@@ -21,6 +21,7 @@ from beaconnav.ingest.odometry_file import OdometryFile, merge_odometry, read_od
 from beaconnav.ingest.recorder import Recorder, read_recording
 from beaconnav.ingest.replay import ReplaySource
 from beaconnav.ingest.source import Backoff, MemorySource, RangeSource
+from beaconnav.protocol.constants import LINK_HOST_BAUD
 
 __all__ = [
     "Backoff",
@@ -47,7 +48,7 @@ __all__ = [
 def open_source(
     *,
     port: str | None = None,
-    baudrate: int = 115200,
+    baudrate: int = LINK_HOST_BAUD,
     can_interface: str | None = None,
     can_channel: str | None = None,
     can_base_id: int | None = None,

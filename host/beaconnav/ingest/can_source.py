@@ -15,6 +15,7 @@ from typing import Any
 
 import can
 
+from beaconnav import interrupts
 from beaconnav.errors import BeaconnavError
 from beaconnav.ingest.can_frames import CanFrameStream, default_base_id
 from beaconnav.ingest.recorder import (
@@ -100,7 +101,8 @@ class CanSource(RangeSource):
         assert bus is not None
         received: list[Received] = []
         try:
-            message = bus.recv(timeout_s)
+            with interrupts.allowed():  # the blocking wait; a signal stops us here
+                message = bus.recv(timeout_s)
             drained = 0
             while message is not None:
                 received.extend(
@@ -122,7 +124,8 @@ class CanSource(RangeSource):
         return received
 
     def _reconnect(self) -> bool:
-        self._sleep(next(self._delays))
+        with interrupts.allowed():
+            self._sleep(next(self._delays))
         try:
             self._bus = self._open()
         except (can.CanError, OSError, ValueError) as error:

@@ -22,6 +22,8 @@ from beaconnav.ingest.events import (
     StatusEvent,
     TimeoutEvent,
 )
+from beaconnav.protocol import FINGERPRINT
+from beaconnav.protocol.history import judge_fingerprint
 
 log = logging.getLogger(__name__)
 
@@ -165,13 +167,17 @@ class FrameConverter:
         expected_fingerprint: int | None = None,
     ) -> None:
         if expected_fingerprint is None:
-            from beaconnav.protocol import FINGERPRINT
-
             expected_fingerprint = int(FINGERPRINT)
         self.stats = stats
         self.expected_fingerprint = expected_fingerprint
         self._known_ids = None if known_beacon_ids is None else frozenset(known_beacon_ids)
         self._clock = ClockUnwrapper(stats)
+        #: False for a recorder: a board with another protocol is exactly what one records
+        #: to look at later, so its STATUS is counted and warned about once, not fatal.
+        self.refuse_foreign_fingerprint = True
+        #: Who made the recording being read ("beaconnav 0.1.0", from its metadata), for messages.
+        self.written_by: str | None = None
+        self._older_seen: set[int] = set()
 
     def convert(self, frame: Any, host_time_s: float | None = None) -> Event | None:
         """One frame -> one event, or None when the frame is counted and dropped."""
@@ -182,6 +188,22 @@ class FrameConverter:
         if event is not None:
             self.stats.events += 1
         return event
+
+    def _foreign_fingerprint(self, board: int) -> str | None:
+        """None when this host reads a board that sends ``board`` (an earlier release whose
+        frames are laid out as this host's: beaconnav.protocol.history); else what is wrong."""
+        if self.expected_fingerprint != FINGERPRINT:  # a caller's own expectation: exact match
+            return (
+                f"protocol fingerprint {_fingerprint_text(board)}, this host expects "
+                f"{_fingerprint_text(self.expected_fingerprint)}: update firmware or host"
+            )
+        verdict = judge_fingerprint(board, self.written_by)
+        if not verdict.readable:
+            return verdict.describe
+        if board not in self._older_seen:
+            self._older_seen.add(board)
+            log.info("board speaks %s: read as usual", verdict.describe)
+        return None
 
     def _known(self, beacon_id: int) -> bool:
         if self._known_ids is None or beacon_id in self._known_ids:
@@ -243,12 +265,18 @@ class FrameConverter:
         if kind == "STATUS":
             board = int(fields["protocol_fingerprint"])
             if board != self.expected_fingerprint:
-                self.stats.errors["fingerprint_mismatch"] += 1
-                raise BeaconnavError(
-                    f"board speaks protocol fingerprint {_fingerprint_text(board)}, "
-                    f"this host {_fingerprint_text(self.expected_fingerprint)}: "
-                    "update firmware or host"
-                )
+                problem = self._foreign_fingerprint(board)
+                if problem is not None:
+                    self.stats.errors["fingerprint_mismatch"] += 1
+                    if not self.refuse_foreign_fingerprint:
+                        if self.stats.errors["fingerprint_mismatch"] == 1:
+                            log.warning(
+                                "board speaks %s: recording anyway (read it with a matching "
+                                "beaconnav)",
+                                problem,
+                            )
+                        return None
+                    raise BeaconnavError(f"board speaks {problem}")
             return StatusEvent(t_s=None, fields=dict(fields), host_time_s=host_time_s)
         if kind == "LOG":
             return LogEvent(

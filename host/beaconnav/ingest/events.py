@@ -22,6 +22,9 @@ class RangeEvent:
     temperature_cC: int
     flags: int
     host_time_s: float | None = None
+    #: This range's own noise (standard deviation), overriding the configured model; None:
+    #: use the model. External sources (``--ranges`` files with a ``sigma_m`` column) set it.
+    sigma_m: float | None = None
 
 
 @dataclass(frozen=True)

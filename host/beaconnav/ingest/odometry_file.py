@@ -10,7 +10,6 @@ line number, and the next good pose continues from the last good one.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections.abc import Iterable, Iterator
@@ -18,7 +17,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from beaconnav.errors import InputFileError
+from beaconnav.geometry import wrap_angle
 from beaconnav.ingest.events import Event, OdometryEvent
+from beaconnav.limits import is_bounded_number, loads_json
 
 FIELDS = ("t", "x", "y", "theta")
 
@@ -45,9 +46,9 @@ class OdometryFile:
 
 def _pose(line: str) -> tuple[float, float, float, float] | str:
     try:
-        data = json.loads(line)
-    except json.JSONDecodeError as error:
-        return f"not JSON ({error.msg})"
+        data = loads_json(line)
+    except ValueError as error:
+        return f"not JSON ({getattr(error, 'msg', error)})"
     if not isinstance(data, dict):
         return "not a JSON object"
     values: list[float] = []
@@ -57,14 +58,12 @@ def _pose(line: str) -> tuple[float, float, float, float] | str:
         value = data[name]
         if isinstance(value, bool) or not isinstance(value, int | float):
             return f"field {name!r} is not a number ({value!r})"
-        if not math.isfinite(value):
+        if isinstance(value, float) and not math.isfinite(value):
             return f"field {name!r} is {value} (not a finite number)"
+        if not is_bounded_number(value):
+            return f"field {name!r} is outside the accepted range +-2^53"
         values.append(float(value))
     return values[0], values[1], values[2], values[3]
-
-
-def wrap_angle(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def increments_from_poses(
@@ -78,7 +77,7 @@ def increments_from_poses(
     return (
         cos0 * dx_world + sin0 * dy_world,
         -sin0 * dx_world + cos0 * dy_world,
-        wrap_angle(theta1 - theta0),
+        float(wrap_angle(theta1 - theta0)),
     )
 
 

@@ -11,24 +11,39 @@ import argparse
 from collections.abc import Collection
 
 from beaconnav.ingest import open_source
-from beaconnav.ingest.serial_source import DEFAULT_BAUD
 from beaconnav.ingest.source import RangeSource
+from beaconnav.limits import MAX_BAUD, MAX_CAN_ID, MAX_DIGITS, int_in
+from beaconnav.protocol.constants import LINK_HOST_BAUD
+
+#: --baud: what pyserial and the kernel can mean by a baud rate.
+baud_rate = int_in(1, MAX_BAUD)
 
 
-def _can_id(text: str) -> int:
+def can_id(text: str) -> int:
+    """A CAN identifier, decimal or 0x-hex: 0..2^29-1 (extended ids included)."""
     try:
-        return int(text, 0)
+        if len(text.strip()) > MAX_DIGITS:
+            raise ValueError(text)
+        value = int(text, 0)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text} is not a CAN id (e.g. 0x180)") from None
+        raise argparse.ArgumentTypeError(f"{text[:20]} is not a CAN id (e.g. 0x180)") from None
+    if not 0 <= value <= MAX_CAN_ID:
+        raise argparse.ArgumentTypeError(f"{text} is outside the CAN ids 0..0x{MAX_CAN_ID:X}")
+    return value
 
 
 def add_source_arguments(parser: argparse.ArgumentParser, replay: bool = True) -> None:
     group = parser.add_argument_group("range source (exactly one)")
     group.add_argument("--port", help="serial port or pyserial URL (/dev/ttyACM0, COM3, loop://)")
-    group.add_argument("--baud", type=int, default=DEFAULT_BAUD, help="serial baud rate")
+    group.add_argument(
+        "--baud",
+        type=baud_rate,
+        default=LINK_HOST_BAUD,
+        help=f"serial baud rate (default {LINK_HOST_BAUD})",
+    )
     group.add_argument("--can-interface", help="python-can interface (socketcan, slcan, pcan, ...)")
     group.add_argument("--can-channel", help="python-can channel (can0, /dev/ttyACM1, ...)")
-    group.add_argument("--can-base-id", type=_can_id, default=None,
+    group.add_argument("--can-base-id", type=can_id, default=None,
                        help="CAN base id (default: the protocol's)")  # fmt: skip
     if replay:
         group.add_argument("--replay", help="a recording or raw host-link byte file")

@@ -75,8 +75,9 @@ def _record(kind: int, host_time_ns: int, payload: bytes) -> bytes:
 class Recorder:
     """Append records to ``path``; ``meta`` (JSON-able) is written first.
 
-    ``append=False`` starts a new file (truncating an old one); ``append=True`` continues an
-    existing recording (its header is checked) or starts one.
+    ``append=False`` starts a new file and refuses one that exists and is not empty (a
+    recording is never truncated); ``append=True`` continues an existing recording (its header
+    is checked) or starts one.
     """
 
     def __init__(
@@ -97,9 +98,13 @@ class Recorder:
         self.bytes_written = 0
         self.syncs = 0
         flags = os.O_WRONLY | os.O_CREAT | os.O_APPEND | getattr(os, "O_BINARY", 0)
-        if not append:
-            flags |= os.O_TRUNC
         existed = self.path.exists()
+        if not append and existed and self.path.stat().st_size > 0:
+            raise InputFileError(
+                self.path,
+                "exists; a recording is never replaced (continue it with `beaconnav record "
+                "--append`, or choose another name)",
+            )
         if append and existed and self.path.stat().st_size > 0:
             with open(self.path, "rb") as handle:
                 if handle.read(len(FILE_HEADER)) != FILE_HEADER:
@@ -192,11 +197,15 @@ class Record:
 
     def can_frame(self) -> tuple[int, int, bytes]:
         """(arbitration_id, flags, data) of a KIND_CAN record."""
+        if len(self.payload) < _CAN_PREFIX.size:
+            raise ValueError("CAN record shorter than its id and flags")
         arbitration_id, flags = _CAN_PREFIX.unpack_from(self.payload)
         return arbitration_id, flags, self.payload[_CAN_PREFIX.size :]
 
     def meta(self) -> dict[str, Any]:
-        loaded: dict[str, Any] = json.loads(self.payload.decode("utf-8"))
+        loaded = json.loads(self.payload.decode("utf-8"))
+        if not isinstance(loaded, dict):
+            raise ValueError("metadata record is not a JSON object")
         return loaded
 
 

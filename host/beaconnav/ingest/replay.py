@@ -40,6 +40,10 @@ from beaconnav.ingest.source import (
 
 log = logging.getLogger(__name__)
 
+#: Real-time replay never sleeps longer than this for one gap: a jump of the recorded clock
+#: (host clock set, board restarted) is skipped with a warning instead of slept through.
+MAX_REPLAY_SLEEP_S = 5.0
+
 
 class ReplaySource(RangeSource):
     """Replays ``path``; ``can_base_id`` overrides the base id stored in a CAN recording."""
@@ -70,6 +74,9 @@ class ReplaySource(RangeSource):
         self._host_link = HostLinkStream(self.stats)
         self._can: CanFrameStream | None = None
         self._anchor: tuple[float, float] | None = None  # (wall clock, event time)
+        #: Gaps of the recorded clock longer than MAX_REPLAY_SLEEP_S (or backwards) skipped.
+        self.clock_jumps = 0
+        self._last_stamp = 0.0
         self.read_stats = ReadStats()
         try:
             self.is_recording = is_recording(self.path)
@@ -101,12 +108,23 @@ class ReplaySource(RangeSource):
             if record.kind == KIND_HOST_LINK:
                 yield self._host_link.feed(record.payload, record.host_time_ns)
             elif record.kind == KIND_CAN:
-                arbitration_id, flags, data = record.can_frame()
+                try:
+                    arbitration_id, flags, data = record.can_frame()
+                except ValueError:
+                    self.stats.errors["recording_bad_can"] += 1
+                    continue
                 yield self._can_stream().feed(arbitration_id, data, flags, record.host_time_ns)
             elif record.kind == KIND_RESTART:
                 self._host_link.restart(None)
             elif record.kind == KIND_META:
-                meta = record.meta()
+                try:
+                    meta = record.meta()
+                except ValueError:  # not UTF-8 JSON: counted, the data records still replay
+                    self.stats.errors["recording_bad_meta"] += 1
+                    continue
+                version = meta.get("beaconnav")
+                if isinstance(version, str) and self._converter.written_by is None:
+                    self._converter.written_by = f"beaconnav {version}"
                 if meta.get("transport") == "can" and self._can is None:
                     base = meta.get("can_base_id")
                     self._can_stream(int(base) if isinstance(base, int) else None)
@@ -139,8 +157,23 @@ class ReplaySource(RangeSource):
         now = self._clock()
         if self._anchor is None:
             self._anchor = (now, stamp)
+            self._last_stamp = stamp
             return
         wall0, stamp0 = self._anchor
+        step_s = (stamp - self._last_stamp) / self.speed
+        self._last_stamp = stamp
+        if not -MAX_REPLAY_SLEEP_S <= step_s <= MAX_REPLAY_SLEEP_S:
+            self.clock_jumps += 1
+            if self.clock_jumps == 1:
+                log.warning(
+                    "%s: the recorded clock jumps by %.3g s; real-time replay skips gaps "
+                    "longer than %g s instead of waiting",
+                    self.path,
+                    step_s * self.speed,
+                    MAX_REPLAY_SLEEP_S,
+                )
+            self._anchor = (now, stamp)
+            return
         delay_s = wall0 + (stamp - stamp0) / self.speed - now
         if delay_s > 0:
             self._sleep(delay_s)

@@ -15,6 +15,7 @@ from typing import Any
 
 import serial
 
+from beaconnav import interrupts
 from beaconnav.errors import BeaconnavError
 from beaconnav.ingest.recorder import Recorder, session_meta
 from beaconnav.ingest.source import (
@@ -25,10 +26,9 @@ from beaconnav.ingest.source import (
     Received,
     SleepFunction,
 )
+from beaconnav.protocol.constants import LINK_HOST_BAUD
 
 log = logging.getLogger(__name__)
-
-DEFAULT_BAUD = 115200
 
 PortOpener = Callable[..., Any]
 
@@ -50,7 +50,7 @@ class SerialSource(RangeSource):
         self,
         port: str,
         *,
-        baudrate: int = DEFAULT_BAUD,
+        baudrate: int = LINK_HOST_BAUD,
         read_timeout_s: float = 0.1,
         recorder: Recorder | None = None,
         known_beacon_ids: Collection[int] | None = None,
@@ -104,7 +104,11 @@ class SerialSource(RangeSource):
             if timeout_s is not None and timeout_s != port.timeout:
                 port.timeout = timeout_s
             waiting = port.in_waiting
-            data = bytes(port.read(max(1, waiting)))
+            if waiting:  # already here: read without blocking, inside the poll's step
+                data = bytes(port.read(waiting))
+            else:
+                with interrupts.allowed():  # wait for the first byte; a signal stops us here
+                    data = bytes(port.read(1))
         except (serial.SerialException, OSError) as error:
             self._lose(error)
             return []
@@ -126,7 +130,8 @@ class SerialSource(RangeSource):
                 f"serial port {self.port_name} has been gone for more than "
                 f"{self._give_up_after_s:g} s; giving up"
             )
-        self._sleep(next(self._delays))
+        with interrupts.allowed():
+            self._sleep(next(self._delays))
         self._attempts += 1
         try:
             self._port = self._open()

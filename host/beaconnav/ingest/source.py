@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
+from beaconnav import interrupts
 from beaconnav.ingest.convert import DecoderErrorTracker, FrameConverter, SourceStats
 from beaconnav.ingest.events import Event
 
@@ -63,6 +64,10 @@ class RangeSource(ABC):
     def _close(self) -> None:  # noqa: B027 - optional hook, most sources override it
         """Release resources; called once by ``close()``."""
 
+    def tolerate_foreign_fingerprint(self) -> None:
+        """Count a STATUS with another protocol fingerprint instead of failing (recorders)."""
+        self._converter.refuse_foreign_fingerprint = False
+
     @property
     def closed(self) -> bool:
         return self._closed
@@ -75,16 +80,20 @@ class RangeSource(ABC):
     def poll(self, timeout_s: float | None = None) -> list[Event]:
         if self._closed or self._exhausted:
             return []
-        received = self._receive(timeout_s)
-        if received is None:
-            self._exhausted = True
-            return []
-        events: list[Event] = []
-        for frame, host_time_s in received:
-            event = self._converter.convert(frame, host_time_s)
-            if event is not None:
-                events.append(event)
-        return events
+        # Recording, decoding and counting a chunk is one step: a stopping signal waits for
+        # it, so the summary printed on the way out describes every byte recorded. Sources
+        # mark their blocking waits with ``interrupts.allowed()``.
+        with interrupts.deferred():
+            received = self._receive(timeout_s)
+            if received is None:
+                self._exhausted = True
+                return []
+            events: list[Event] = []
+            for frame, host_time_s in received:
+                event = self._converter.convert(frame, host_time_s)
+                if event is not None:
+                    events.append(event)
+            return events
 
     def __iter__(self) -> Iterator[Event]:
         while not (self._closed or self._exhausted):

@@ -14,9 +14,30 @@ Random injection is augmented MCL (Thrun et al., *Probabilistic Robotics*, table
 and long-term averages of the measurement likelihood, ``w_fast`` and ``w_slow``; when the short
 one drops below the long one (a kidnap, or a wrong convergence), a fraction
 ``1 - w_fast / w_slow`` of the resampled set is replaced by fresh particles from the
-injection proposal (around lateration solutions of the current ranges when they agree,
-uniform over free space otherwise). The average is taken per range (the geometric mean over
-an update's ranges) so that its scale does not depend on how many beacons were heard.
+injection proposal (the runner's: the annuli of the recent ranges). The average is taken per
+range (the geometric mean over an update's ranges, the averages' rates applied per range) so
+that it does not depend on how many beacons an update holds, and each range's likelihood is
+taken relative to the peak of its Gaussian, 1 / (sqrt(2 pi) sigma), so that a long range with
+a wide sigma and a short precise one count alike: a well-tracked robot has an average near
+exp(-1/2) whatever it ranges to.
+
+Self-calibration (``calibrate``): one Gaussian estimate of the range calibration theta =
+(scale, offset of every beacon), measured = scale * d + offset_b + noise with d the
+particle's (slant) distance, shared by the whole set. Each particle is weighted by the
+range's likelihood with theta marginalised: the robust mixture around scale * d + offset_b
+with the Gaussian's variance h P h^T + sigma^2 (h = (d, e_b)); the echo tail keeps the
+range's own scale. Then theta takes one Kalman update from the range against the set's
+distance before the range (the weighted mean over particles of the residual and of d,
+each particle counted by the posterior probability that the range is a hit there, the
+spread of d across the set added to the noise): an echo or an outlier barely moves theta.
+The metric scale comes from odometry: ranges that disagree with how far the robot drove
+pull the scale. This is the cheap form of the Rao-Blackwellised filter, which gives each
+particle its own Kalman filter on theta ((1 + B)^2 numbers per particle updated per range:
+an update cost 27x one without calibration; this adds a few vector operations per range).
+It ignores the correlation between a particle's path and theta; measured against the
+per-particle form on the Plaza runs and the simulated worlds it is as accurate (and, with
+the echo tail kept at the range's scale, no longer drifts with NLOS echoes):
+bench/results/baselines.md.
 
 KLD-sampling (Fox 2003) optionally adapts the particle count: the resampled set is as large
 as needed for the KL divergence between sample and true posterior to stay below
@@ -31,13 +52,14 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 from scipy.special import ndtri
 
+from beaconnav._types import Float32Array, FloatArray, IndexArray, UInt8Array
+from beaconnav.geometry import wrap_angle
 from beaconnav.localize.coverage import BeaconTable, Visibility
-from beaconnav.localize.maps import Float32Array, FloatArray, LocalizerMap, sample_free
+from beaconnav.localize.maps import FreeSpaceSampler, LocalizerMap
 from beaconnav.localize.modes import detect_two_modes
-from beaconnav.localize.motion import OdometryNoise, sample_motion, wrap_angle
+from beaconnav.localize.motion import OdometryNoise, sample_composite, sample_motion
 from beaconnav.localize.resample import RESAMPLERS, effective_sample_size
 from beaconnav.localize.sensor import RangeLikelihoodTable, RangeNoise
 
@@ -58,8 +80,9 @@ class LocalizerConfig:
     occupied_log_weight: float = math.log(1e-3)
     visibility_cell_m: float = 0.05
     # Augmented MCL (0 disables injection).
+    #: Rates of the long- and short-term likelihood averages, per range.
     alpha_slow: float = 0.001
-    alpha_fast: float = 0.1
+    alpha_fast: float = 0.05
     max_inject_fraction: float = 0.25
     #: Below this, 1 - w_fast / w_slow is noise of the likelihood average, not a kidnap.
     min_inject_fraction: float = 0.15
@@ -79,6 +102,10 @@ class LocalizerConfig:
     lateration_agree_sigmas: float = 4.0
     #: Timeouts in a row from a beacon the filter thinks is visible before they are ignored.
     dead_beacon_timeouts: int = 6
+    # Self-calibration (range scale and per-beacon offsets, one estimate for the set).
+    calibrate: bool = False
+    scale_prior_sigma: float = 0.1
+    offset_prior_sigma_m: float = 0.1
 
     def __post_init__(self) -> None:
         if self.resampler not in RESAMPLERS:
@@ -147,16 +174,27 @@ class ParticleFilter:
         height = beacons.height_m - receiver if receiver is not None else 0.0 * beacons.height_m
         self._height_sq = height * height
         self.state = np.zeros((3, config.n_particles))
+        #: Mean (1 + B) and covariance (1 + B, 1 + B) of the calibration (scale, offset of
+        #: each beacon index), one for the whole set; empty unless ``config.calibrate``.
+        self.calib_mean: FloatArray = np.zeros(0)
+        self.calib_cov: FloatArray = np.zeros((0, 0))
+        if config.calibrate:
+            self.calib_mean, self.calib_cov = self._calibration_prior()
         self.log_w = np.zeros(config.n_particles)
         self._log_sum = math.log(config.n_particles)
-        self._cells: NDArray[np.intp] | None = None
+        self._cells: IndexArray | None = None
         self._xy32: tuple[Float32Array, Float32Array] | None = None
         self.w_slow = 0.0
         self.w_fast = 0.0
         self._batch_ranges = 0
         self._batch_miss_evidence = 0.0
+        self._batch_log_sigma = 0.0
         self.resample_count = 0
         self.injected_total = 0
+        self._free_space: FreeSpaceSampler | None = None
+        #: log p(z | earlier measurements) per range of the last finished update (the mean
+        #: over its ranges; None when it had none): how well the belief explained them.
+        self.last_range_evidence: float | None = None
 
     # ------------------------------------------------------------------ initialisation
     @property
@@ -168,8 +206,18 @@ class ParticleFilter:
         view: FloatArray = self.state.T
         return view
 
+    def _calibration_prior(self) -> tuple[FloatArray, FloatArray]:
+        dimension = 1 + len(self.beacons)
+        mean = np.zeros(dimension)
+        mean[0] = 1.0
+        variances = np.full(dimension, self.config.offset_prior_sigma_m**2)
+        variances[0] = self.config.scale_prior_sigma**2
+        return mean, np.diag(variances)
+
     def _reset(self, poses: FloatArray) -> None:
         self.state = np.ascontiguousarray(np.asarray(poses, dtype=np.float64).T)
+        if self.config.calibrate:
+            self.calib_mean, self.calib_cov = self._calibration_prior()
         self.log_w = np.zeros(self.n)
         self._log_sum = math.log(self.n)
         self._cells = None
@@ -182,8 +230,13 @@ class ParticleFilter:
         poses[:, 2] = wrap_angle(poses[:, 2])
         self._reset(poses)
 
+    def free_space(self) -> FreeSpaceSampler:
+        if self._free_space is None:
+            self._free_space = FreeSpaceSampler(self.area, self.config.visibility_cell_m)
+        return self._free_space
+
     def uniform_poses(self, count: int) -> FloatArray:
-        xy = sample_free(self.area, count, self.rng)
+        xy = self.free_space().sample(count, self.rng)
         theta = self.rng.uniform(-math.pi, math.pi, count)
         return np.column_stack((xy, theta))
 
@@ -195,9 +248,15 @@ class ParticleFilter:
         self._reset(poses)
 
     # ------------------------------------------------------------------ prediction
-    def predict(self, increment: tuple[float, float, float]) -> None:
-        """Apply one robot-frame odometry increment ``(dx_m, dy_m, dtheta_rad)``."""
-        sample_motion(self.state, increment, self.config.odometry, self.rng)
+    def predict(
+        self, increment: tuple[float, float, float], covariance: FloatArray | None = None
+    ) -> None:
+        """Apply one robot-frame odometry increment ``(dx_m, dy_m, dtheta_rad)``; with
+        ``covariance``, several composed ones (see :func:`~beaconnav.motion.accumulate`)."""
+        if covariance is None:
+            sample_motion(self.state, increment, self.config.odometry, self.rng)
+        else:
+            sample_composite(self.state, increment, covariance, self.rng)
         self._cells = None
         self._xy32 = None
         free = self.visibility.free_cells(self.cells())
@@ -215,7 +274,7 @@ class ParticleFilter:
             self._xy32 = (self.state[0].astype(np.float32), self.state[1].astype(np.float32))
         return self._xy32
 
-    def cells(self) -> NDArray[np.intp]:
+    def cells(self) -> IndexArray:
         if self._cells is None:
             x32, y32 = self.xy32()
             self._cells = self.visibility.cells(x32, y32)
@@ -235,7 +294,7 @@ class ParticleFilter:
         predicted: Float32Array = np.sqrt(squared, out=squared)
         return predicted
 
-    def visible(self, index: int) -> NDArray[np.uint8]:
+    def visible(self, index: int) -> UInt8Array:
         """1 where beacon ``index`` is visible from the particle, else 0."""
         return self.visibility.visible_cells(index, self.cells())
 
@@ -255,16 +314,84 @@ class ParticleFilter:
         log_sum = math.log(float(np.sum(np.exp(self.log_w))))
         return peak + log_sum, log_sum
 
-    def range_log_likelihood(self, index: int, range_m: float) -> FloatArray:
-        """log p(range | particle) for beacon ``index`` (tabulated mixture + detection)."""
-        log_likelihood = self._table.log_likelihood(range_m, self.predicted_range(index))
+    def range_log_likelihood(
+        self, index: int, range_m: float, sigma_m: float | None = None
+    ) -> FloatArray:
+        """log p(range | particle) for beacon ``index`` (tabulated mixture + detection);
+        ``sigma_m`` replaces the noise model's sigma for this range."""
+        log_likelihood = self._table.log_likelihood(range_m, self.predicted_range(index), sigma_m)
         log_likelihood += self._log_detect[index].take(self.cells())
         return log_likelihood
 
-    def update_range(self, index: int, range_m: float) -> None:
+    def update_range(self, index: int, range_m: float, sigma_m: float | None = None) -> None:
         """Weight by one range from beacon ``index``."""
-        self._add_log_likelihood(self.range_log_likelihood(index, range_m))
+        sigma = self.config.ranges.sigma_at(range_m) if sigma_m is None else sigma_m
+        if self.config.calibrate:
+            self._add_log_likelihood(self._calibrated_update(index, range_m, sigma))
+        else:
+            self._add_log_likelihood(self.range_log_likelihood(index, range_m, sigma_m))
         self._batch_ranges += 1
+        self._batch_log_sigma += math.log(max(sigma, 1e-6))
+
+    def _calibrated_update(self, index: int, range_m: float, sigma_m: float) -> FloatArray:
+        """Marginal log-likelihood per particle, and theta's Kalman update (module doc)."""
+        noise = self.config.ranges
+        # Single precision per particle (as the table path, see xy32); theta in double.
+        f32 = np.float32
+        distance = self.predicted_range(index)
+        mean = self.calib_mean
+        cov = self.calib_cov
+        column = 1 + index
+        # h P h^T for h = (d, e_b), per particle.
+        hph = (f32(cov[0, 0]) * distance + f32(2.0 * cov[0, column])) * distance
+        hph += f32(cov[column, column])
+        measurement_var = sigma_m * sigma_m
+        variance = hph + f32(measurement_var)
+        residual = f32(range_m - mean[column]) - f32(mean[0]) * distance
+        std = np.sqrt(variance)
+        hit = np.exp(f32(-0.5) * residual * residual / variance)
+        hit *= f32(noise.w_hit / math.sqrt(2.0 * math.pi))
+        hit /= std
+        density = hit + f32(noise.outlier_density())
+        if noise.w_nlos > 0.0:
+            # The echo tail keeps the range's own scale (tail_scale_sigmas * sigma): widened
+            # by theta's vague prior it would flatten, and every echo would look like a hit
+            # that pulls the scale up (echoes are only ever longer).
+            tail_m = noise.tail_scale_sigmas * sigma_m
+            tail = np.exp(np.maximum(residual, f32(0.0)) * f32(-1.0 / tail_m))
+            tail *= f32(noise.w_nlos / tail_m)
+            tail *= residual >= 0.0
+            density += tail
+        log_likelihood: FloatArray = np.log(density).astype(np.float64)
+        # Weight of each particle in theta's update: its weight before this range times the
+        # probability that the range is a hit there.
+        weights = np.exp((self.log_w - float(np.max(self.log_w))).astype(f32))
+        prior_sum = float(weights.sum())
+        weights *= hit / density
+        weights_sum = float(weights.sum())
+        hit_probability = weights_sum / prior_sum
+        if hit_probability > 1e-6:
+            weights /= weights_sum
+            residual_bar = float(np.einsum("i,i", weights, residual))
+            d_bar = float(np.einsum("i,i", weights, distance))
+            spread = distance - d_bar
+            d_var = float(np.einsum("i,i", weights, spread * spread))
+            ph = cov[:, 0] * d_bar + cov[:, column]
+            innovation_var = (
+                float(ph[0] * d_bar + ph[column])
+                + measurement_var / hit_probability
+                + mean[0] * mean[0] * d_var
+            )
+            mean += ph * (residual_bar / innovation_var)
+            cov -= np.multiply.outer(ph, ph) / innovation_var
+        log_likelihood += self._log_detect[index].take(self.cells())
+        return log_likelihood
+
+    def calibration_estimate(self) -> tuple[FloatArray, FloatArray]:
+        """Mean and covariance of theta = (scale, offset per beacon index)."""
+        if not self.config.calibrate:
+            raise ValueError("the filter does not calibrate (LocalizerConfig.calibrate)")
+        return self.calib_mean.copy(), self.calib_cov.copy()
 
     def update_miss(self, index: int) -> float:
         """Weight by a timeout from beacon ``index``; returns P(visible) before it.
@@ -346,17 +473,24 @@ class ParticleFilter:
         """Update w_slow / w_fast from this update's evidence log p(ranges | past)."""
         ranges = self._batch_ranges
         range_evidence = evidence - self._batch_miss_evidence
+        log_sigma = self._batch_log_sigma
         self._batch_ranges = 0
         self._batch_miss_evidence = 0.0
+        self._batch_log_sigma = 0.0
         if ranges == 0:
+            self.last_range_evidence = None
             return
         per_range = range_evidence / ranges
-        w_avg = math.exp(min(max(per_range, -300.0), 300.0))
+        self.last_range_evidence = per_range
+        relative = per_range + log_sigma / ranges + 0.5 * math.log(2.0 * math.pi)
+        w_avg = math.exp(min(max(relative, -300.0), 300.0))
         if self.w_slow <= 0.0:
             self.w_slow = self.w_fast = w_avg
         else:
-            self.w_slow += self.config.alpha_slow * (w_avg - self.w_slow)
-            self.w_fast += self.config.alpha_fast * (w_avg - self.w_fast)
+            slow = 1.0 - (1.0 - self.config.alpha_slow) ** ranges
+            fast = 1.0 - (1.0 - self.config.alpha_fast) ** ranges
+            self.w_slow += slow * (w_avg - self.w_slow)
+            self.w_fast += fast * (w_avg - self.w_fast)
 
     def kld_count(self, candidates: FloatArray) -> int:
         """Particles needed for the KLD bound, counting histogram bins as samples come in.

@@ -21,8 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from beaconnav._types import FloatArray
+from beaconnav.geometry.anchors import gdop as geometry_gdop
 from beaconnav.localize.coverage import BeaconTable, Visibility
-from beaconnav.localize.maps import FloatArray, LocalizerMap, raster_centres
+from beaconnav.localize.maps import LocalizerMap, raster_centres
 
 
 @dataclass(frozen=True)
@@ -49,13 +51,7 @@ def _predicted(
 
 def gdop(point_xy: Sequence[float] | FloatArray, anchors_xy: FloatArray) -> float:
     """2-D GDOP at ``point_xy`` for beacons at ``anchors_xy`` (``inf`` when degenerate)."""
-    delta = np.asarray(point_xy, dtype=np.float64)[None, :] - anchors_xy
-    distance = np.maximum(np.hypot(delta[:, 0], delta[:, 1]), 1e-12)
-    unit = delta / distance[:, None]
-    normal = unit.T @ unit
-    if np.linalg.cond(normal) > 1e12:
-        return math.inf
-    return float(math.sqrt(np.trace(np.linalg.inv(normal))))
+    return float(geometry_gdop(np.asarray(point_xy, dtype=np.float64), anchors_xy)[0])
 
 
 def laterate(

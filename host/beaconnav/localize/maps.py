@@ -1,10 +1,11 @@
 """What the localiser needs from a map, as a small protocol, plus a map-less stand-in.
 
 The localiser asks a map three things: its extent, whether points are free space (particles
-inside walls are implausible, global initialisation samples free space) and whether a beacon
-has line of sight to points (a wall between a beacon and the robot means no range is
-expected). Anything with these methods works: a ``beaconnav.maps.FloorPlan`` through
-:class:`FloorPlanMap`, or the tiny fakes the tests build.
+inside walls are implausible, global initialisation samples free space) and its walls (a wall
+between a beacon and the robot means no range is expected; the sight lines are cast by
+:func:`beaconnav.geometry.beacon_sight_clear`, as everywhere else). Anything with these
+members works: a ``beaconnav.maps.FloorPlan`` through :class:`FloorPlanMap`, or the tiny fakes
+the tests build.
 
 Line of sight is asked once per beacon for the cells of a raster
 (``beaconnav.localize.coverage.Visibility``), never per particle per update: that keeps
@@ -13,15 +14,14 @@ walls out of the hot loop.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
-from numpy.typing import NDArray
 
-FloatArray = NDArray[np.float64]
-Float32Array = NDArray[np.float32]
-BoolArray = NDArray[np.bool_]
+from beaconnav._types import BoolArray, FloatArray
+from beaconnav.maps.floorplan import FloorPlan
 
 
 @runtime_checkable
@@ -36,8 +36,9 @@ class LocalizerMap(Protocol):
         """For ``(n, 2)`` points: True where a robot may stand."""
         ...
 
-    def line_of_sight(self, origin_xy: tuple[float, float], points_xy: FloatArray) -> BoolArray:
-        """For ``(n, 2)`` points: True where the straight line from ``origin_xy`` is clear."""
+    @property
+    def walls(self) -> FloatArray:
+        """Segments that block sight lines, ``(w, 4)``: ``x0, y0, x1, y1`` in metres."""
         ...
 
 
@@ -61,34 +62,49 @@ class BoxMap:
         )
         return inside
 
-    def line_of_sight(self, origin_xy: tuple[float, float], points_xy: FloatArray) -> BoolArray:
-        return np.ones(len(points_xy), dtype=bool)
+    @property
+    def walls(self) -> FloatArray:
+        return np.zeros((0, 4), dtype=np.float64)
 
 
-def sample_free(
-    area: LocalizerMap, count: int, rng: np.random.Generator, max_rounds: int = 50
-) -> FloatArray:
-    """``count`` points drawn uniformly from the free space of ``area`` (rejection sampling).
+class FreeSpaceSampler:
+    """Uniform draws from a map's free space through the list of its free cells.
 
-    Raises ValueError when the free space is too small to be found by uniform draws over the
-    bounds (a map that is all walls).
+    Rejection sampling over the bounds fails on ROS SLAM maps, whose free space can be a few
+    per cent of a padded image; drawing a free cell first (each with equal probability), then
+    a point inside it, costs the same on any map. Points that the map's exact test puts in a
+    wall (a cell cut by a wall) are drawn again inside the same cell a few times and fall back
+    to the cell centre, which the raster found free.
     """
-    x_min, y_min, x_max, y_max = area.bounds()
-    chosen: list[FloatArray] = []
-    have = 0
-    for _ in range(max_rounds):
-        if have >= count:
-            break
-        batch = max(64, 2 * (count - have))
-        points = np.column_stack(
-            (rng.uniform(x_min, x_max, batch), rng.uniform(y_min, y_max, batch))
-        )
-        points = points[area.is_free(points)]
-        chosen.append(points)
-        have += len(points)
-    if have < count:
-        raise ValueError("the map has (almost) no free space to place particles in")
-    return np.concatenate(chosen)[:count]
+
+    def __init__(
+        self, area: LocalizerMap, cell_m: float = 0.05, max_cells: int = 1_000_000
+    ) -> None:
+        x_min, y_min, x_max, y_max = area.bounds()
+        cell_m = max(cell_m, math.sqrt((x_max - x_min) * (y_max - y_min) / max_cells))
+        centres, _origin, _shape = raster_centres(area, cell_m)
+        self.area = area
+        self.cell_m = cell_m
+        self.centres: FloatArray = centres[area.is_free(centres)]
+        if len(self.centres) == 0:
+            raise ValueError("the map has no free space to place particles in")
+
+    @property
+    def free_area_m2(self) -> float:
+        return float(len(self.centres)) * self.cell_m * self.cell_m
+
+    def sample(self, count: int, rng: np.random.Generator, retries: int = 4) -> FloatArray:
+        chosen = self.centres[rng.integers(0, len(self.centres), count)]
+        half = 0.5 * self.cell_m
+        points = chosen + rng.uniform(-half, half, (count, 2))
+        bad = ~self.area.is_free(points)
+        for _ in range(retries):
+            if not bad.any():
+                break
+            points[bad] = chosen[bad] + rng.uniform(-half, half, (int(bad.sum()), 2))
+            bad[bad] = ~self.area.is_free(points[bad])
+        points[bad] = chosen[bad]
+        return points
 
 
 def raster_centres(
@@ -107,13 +123,11 @@ def raster_centres(
 
 class FloorPlanMap:
     """Adapter: a ``beaconnav.maps.FloorPlan`` (occupancy grid + wall segments) as a
-    :class:`LocalizerMap`. Free space uses the plan's full-precision test; line of sight
-    uses the placement package's segment test against the plan's walls, in chunks and only
-    against walls near the beacon, so memory stays bounded for large rasters."""
+    :class:`LocalizerMap`. Free space uses the plan's full-precision test; walls are the
+    plan's wall segments."""
 
-    def __init__(self, plan: Any, chunk: int = 4096) -> None:
+    def __init__(self, plan: FloorPlan) -> None:
         self.plan = plan
-        self.chunk = chunk
 
     def bounds(self) -> tuple[float, float, float, float]:
         x_min, y_min, x_max, y_max = self.plan.bounds
@@ -123,16 +137,7 @@ class FloorPlanMap:
         free: BoolArray = np.asarray(self.plan.is_free_point(points_xy), dtype=bool)
         return free
 
-    def line_of_sight(self, origin_xy: tuple[float, float], points_xy: FloatArray) -> BoolArray:
-        from beaconnav.placement.visibility import line_of_sight, walls_near
-
-        origin = np.asarray(origin_xy, dtype=np.float64)
-        clear = np.ones(len(points_xy), dtype=bool)
-        if len(points_xy) == 0 or len(self.plan.walls) == 0:
-            return clear
-        reach = float(np.max(np.hypot(*(points_xy - origin).T)))
-        walls = walls_near(np.asarray(self.plan.walls, dtype=np.float64), origin, reach)
-        for start in range(0, len(points_xy), self.chunk):
-            stop = start + self.chunk
-            clear[start:stop] = line_of_sight(origin, points_xy[start:stop], walls)
-        return clear
+    @property
+    def walls(self) -> FloatArray:
+        walls: FloatArray = np.asarray(self.plan.walls, dtype=np.float64).reshape(-1, 4)
+        return walls

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from beaconnav.localize.maps import FloatArray
+from beaconnav._types import FloatArray
 from beaconnav.localize.resample import systematic
 
 

@@ -1,86 +1,39 @@
-"""The odometry motion model (Thrun, Burgard, Fox: *Probabilistic Robotics*, ch. 5.4).
+"""Particles under the odometry motion model, and the model's Jacobians for the PCRB.
 
-An odometry increment measured in the robot frame at the previous pose is split into a
-rotation ``rot1`` towards the direction of travel, a translation ``trans`` and a final
-rotation ``rot2``. Each part is perturbed by zero-mean Gaussian noise with variance
-
-* ``rot1``: alpha1 * rot1^2 + alpha2 * trans^2
-* ``trans``: alpha3 * trans^2 + alpha4 * (rot1^2 + rot2^2)
-* ``rot2``: alpha1 * rot2^2 + alpha2 * trans^2
-
-(alpha1: rotation noise from rotation, alpha2: rotation from translation, alpha3: translation
-from translation, alpha4: translation from rotation). A robot driving backwards would get
-``rot1`` near 180 degrees and with it a huge rotation noise; such increments are modelled as
-a negative translation instead.
+The model itself (``OdometryNoise``, ``decompose``, ``variances``, ``compose``) lives in
+:mod:`beaconnav.motion`, shared with the simulated world, and ``wrap_angle`` in
+:mod:`beaconnav.geometry`; both are re-exported here.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from beaconnav.localize.maps import FloatArray
+from beaconnav._types import FloatArray
+from beaconnav.geometry import wrap_angle
+from beaconnav.motion import (
+    OdometryNoise,
+    accumulate,
+    compose,
+    decompose,
+    increment_covariance,
+    variances,
+)
 
-
-@dataclass(frozen=True)
-class OdometryNoise:
-    alpha1: float = 0.02
-    alpha2: float = 0.002
-    alpha3: float = 0.01
-    alpha4: float = 0.002
-
-
-def wrap_angle(angle_rad: FloatArray) -> FloatArray:
-    """Angles into [-pi, pi). floor() instead of %: numpy's float modulo is several times slower."""
-    turns = angle_rad * (1.0 / (2.0 * np.pi))
-    turns += 0.5
-    np.floor(turns, out=turns)
-    turns *= -2.0 * np.pi
-    turns += angle_rad
-    wrapped: FloatArray = turns
-    return wrapped
-
-
-def wrap_scalar(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def decompose(dx_m: float, dy_m: float, dtheta_rad: float) -> tuple[float, float, float]:
-    """Robot-frame increment -> ``(rot1_rad, trans_m, rot2_rad)``."""
-    trans = math.hypot(dx_m, dy_m)
-    if trans < 1e-9:
-        return 0.0, 0.0, wrap_scalar(dtheta_rad)
-    rot1 = math.atan2(dy_m, dx_m)
-    if abs(rot1) > math.pi / 2:
-        # Driving backwards: a small turn and a negative translation, not a half turn.
-        rot1 = wrap_scalar(rot1 - math.pi)
-        trans = -trans
-    rot2 = wrap_scalar(dtheta_rad - rot1)
-    return rot1, trans, rot2
-
-
-def compose(
-    first: tuple[float, float, float], second: tuple[float, float, float]
-) -> tuple[float, float, float]:
-    """Two robot-frame increments one after the other, as one increment (SE(2) product)."""
-    dx1, dy1, dth1 = first
-    dx2, dy2, dth2 = second
-    cos1 = math.cos(dth1)
-    sin1 = math.sin(dth1)
-    return (dx1 + cos1 * dx2 - sin1 * dy2, dy1 + sin1 * dx2 + cos1 * dy2, dth1 + dth2)
-
-
-def variances(
-    rot1: float, trans: float, rot2: float, noise: OdometryNoise
-) -> tuple[float, float, float]:
-    a1, a2, a3, a4 = noise.alpha1, noise.alpha2, noise.alpha3, noise.alpha4
-    return (
-        a1 * rot1 * rot1 + a2 * trans * trans,
-        a3 * trans * trans + a4 * (rot1 * rot1 + rot2 * rot2),
-        a1 * rot2 * rot2 + a2 * trans * trans,
-    )
+__all__ = [
+    "OdometryNoise",
+    "accumulate",
+    "compose",
+    "decompose",
+    "increment_covariance",
+    "jacobians",
+    "sample_composite",
+    "sample_motion",
+    "variances",
+    "wrap_angle",
+]
 
 
 def sample_motion(
@@ -113,6 +66,33 @@ def sample_motion(
     turn *= f32(math.sqrt(var_rot2))
     turn += f32(rot2)
     state[2] = wrap_angle(heading + turn)
+
+
+def sample_composite(
+    state: FloatArray,
+    increment: tuple[float, float, float],
+    covariance: FloatArray,
+    rng: np.random.Generator,
+) -> None:
+    """Move particles in place by several composed increments: ``increment`` plus Gaussian
+    noise of ``covariance`` (from :func:`accumulate`), both in each particle's own frame."""
+    count = state.shape[1]
+    f32 = np.float32
+    # A tiny jitter keeps the factorisation defined when a component has no noise.
+    factor = np.linalg.cholesky(covariance + 1e-12 * np.eye(3)).astype(f32)
+    draws = factor @ rng.standard_normal((3, count), dtype=f32)
+    dx = draws[0]
+    dx += f32(increment[0])
+    dy = draws[1]
+    dy += f32(increment[1])
+    heading32 = state[2].astype(f32)
+    cos_h = np.cos(heading32)
+    sin_h = np.sin(heading32)
+    state[0] += cos_h * dx - sin_h * dy
+    state[1] += sin_h * dx + cos_h * dy
+    dtheta = draws[2]
+    dtheta += f32(increment[2])
+    state[2] = wrap_angle(state[2] + dtheta)
 
 
 def jacobians(theta_rad: float, rot1: float, trans: float) -> tuple[FloatArray, FloatArray]:

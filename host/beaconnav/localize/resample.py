@@ -10,11 +10,8 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from numpy.typing import NDArray
 
-from beaconnav.localize.maps import FloatArray
-
-IndexArray = NDArray[np.intp]
+from beaconnav._types import FloatArray, IndexArray
 
 
 def normalise_log_weights(log_weights: FloatArray) -> FloatArray:

@@ -1,10 +1,19 @@
 """Events in, pose estimates out: the localiser as a generator over a source's events.
 
-``run_localizer`` groups range and timeout events into *updates*: an update ends when a beacon
-repeats (the robot's ping schedule went round once) or ``batch_window_s`` has passed. Within
-an update every measurement is applied at its place in the stream, after the odometry that
-came before it, so ranges taken while driving are not smeared. One :class:`PoseEstimate` is
-yielded per update.
+``run_localizer`` turns range and timeout events into *updates*, by ``update_policy``:
+
+* ``arrival`` (default): one update per measurement time; ranges stamped with the same time
+  (a source that ranges several beacons at once) form one update;
+* ``odometry``: one update per odometry step, holding every measurement up to it;
+* ``repeat``: measurements grouped until a beacon repeats or ``batch_window_s`` has passed
+  (the old behaviour, kept for comparison: a source that pings one beacon twice in a row gets
+  updates of one or two ranges and lateration never sees three).
+
+Within an update every measurement is applied at its place in the stream, after the odometry
+that came before it, so ranges taken while driving are not smeared. One
+:class:`PoseEstimate` is yielded per update; with ``rate_hz`` the runner also yields
+odometry-only estimates at that rate through gaps in the ranges, so a consumer always has a
+recent pose. Estimates carry the inputs' clock (``t_s`` of the events).
 
 Bad input never stops the run; it is counted in :class:`RunStats`:
 
@@ -12,6 +21,10 @@ Bad input never stops the run; it is counted in :class:`RunStats`:
 * time going backwards (``time_backwards``): ranges and timeouts older than the newest event
   are dropped; odometry is still applied, the robot did move;
 * NaN / infinite values and negative ranges (``non_finite``, ``invalid_ranges``);
+* ranges beyond the noise model's ``z_max_m`` (``ranges_out_of_range``): not weighed;
+* ranges the belief explains no better than the uniform outlier component
+  (``ranges_rejected``): weighed (the robust mixture keeps them harmless) but not counted
+  as used;
 * timeouts that carry no visibility information (radio trigger failed, burst too near,
   jitter gate: ``timeouts_without_evidence``);
 * timeouts of a beacon that looks dead (``dead_beacon_timeouts_ignored``): after
@@ -19,10 +32,13 @@ Bad input never stops the run; it is counted in :class:`RunStats`:
   its timeouts are no longer used as evidence until it answers again.
 
 Initialisation: around ``initial_pose`` when given; otherwise uniform over the map's free
-space (or the rectangle around the beacons) and, at the first update where three or more
-ranges agree on a position (lateration residual within ``lateration_agree_sigmas`` sigmas),
-re-initialised around the lateration solutions (both of them when the geometry allows a
-mirror image).
+space (drawn from its list of free cells, so padded SLAM maps work) and, as soon as the latest
+ranges of three or more beacons within ``lateration_window_s`` agree on a position
+(lateration residual within ``lateration_agree_sigmas`` sigmas), re-initialised around the
+lateration solutions (both of them when the geometry allows a mirror image).
+
+Injection (augmented MCL, in the filter) draws from the annuli of the ranges heard within
+``recent_window_s`` (:mod:`beaconnav.localize.injection`), never uniformly while ranges come in.
 """
 
 from __future__ import annotations
@@ -36,8 +52,10 @@ from typing import Any
 
 import numpy as np
 
+from beaconnav._types import FloatArray
 from beaconnav.deployment import Deployment
 from beaconnav.ingest.events import Event, OdometryEvent, RangeEvent, TimeoutEvent
+from beaconnav.localize.calibration import correct_ranges
 from beaconnav.localize.coverage import BeaconTable, Visibility
 from beaconnav.localize.filter import (
     InjectionProposal,
@@ -45,9 +63,10 @@ from beaconnav.localize.filter import (
     ParticleFilter,
     PoseEstimate,
 )
+from beaconnav.localize.injection import RecentRange, annulus_poses
 from beaconnav.localize.lateration import LaterationResult, laterate_all
-from beaconnav.localize.maps import FloatArray, LocalizerMap, sample_free
-from beaconnav.localize.motion import compose
+from beaconnav.localize.maps import LocalizerMap
+from beaconnav.localize.motion import OdometryNoise, accumulate
 from beaconnav.protocol import TimeoutReason
 
 log = logging.getLogger(__name__)
@@ -70,6 +89,8 @@ def _reason_name(reason: int) -> str:
 class RunStats:
     events: Counter[str] = field(default_factory=Counter)
     ranges_used: int = 0
+    ranges_rejected: int = 0
+    ranges_out_of_range: int = 0
     timeouts_used: int = 0
     odometry_used: int = 0
     updates: int = 0
@@ -88,7 +109,9 @@ class RunStats:
     def summary(self) -> str:
         parts = [
             f"{self.updates} updates",
-            f"{self.ranges_used} ranges",
+            f"{self.ranges_used} ranges used",
+            f"{self.ranges_rejected} rejected as outliers",
+            f"{self.ranges_out_of_range} out of range",
             f"{self.timeouts_used} timeouts",
             f"{self.odometry_used} odometry",
         ]
@@ -121,6 +144,8 @@ class RunStats:
         return {
             "events": dict(self.events),
             "ranges_used": self.ranges_used,
+            "ranges_rejected": self.ranges_rejected,
+            "ranges_out_of_range": self.ranges_out_of_range,
             "timeouts_used": self.timeouts_used,
             "odometry_used": self.odometry_used,
             "updates": self.updates,
@@ -137,18 +162,91 @@ class RunStats:
         }
 
 
+UPDATE_POLICIES = ("arrival", "odometry", "repeat")
+
+
 @dataclass(frozen=True)
 class RunnerOptions:
+    #: When an update ends: "arrival", "odometry" or "repeat" (module docstring).
+    update_policy: str = "arrival"
+    #: "repeat" policy only: the longest update.
     batch_window_s: float = 0.5
-    #: Never call ranges "disagreeing" below this rms residual (robot motion within an update).
+    #: Never call ranges "disagreeing" below this rms residual (robot motion within the window).
     lateration_min_agree_m: float = 0.1
     #: Std of particles drawn around a lateration solution, at least.
     lateration_spread_m: float = 0.05
-    #: Share of injected particles drawn around lateration solutions (rest: uniform).
-    lateration_injection_share: float = 0.8
+    #: Global start: latest range per beacon within this window goes into lateration.
+    lateration_window_s: float = 1.0
+    #: Injection: ranges heard within this window define the annuli.
+    recent_window_s: float = 2.0
+    #: Injection: how fast the robot may move (widens the annuli of older ranges).
+    motion_m_per_s: float = 0.5
+    #: Odometry-only estimates through range gaps at this rate (None: only at updates).
+    rate_hz: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.update_policy not in UPDATE_POLICIES:
+            raise ValueError(
+                f"unknown update policy {self.update_policy!r}; choose one of {UPDATE_POLICIES}"
+            )
+        if self.rate_hz is not None and not self.rate_hz > 0.0:
+            raise ValueError("rate_hz must be > 0")
 
 
 _Item = tuple[str, Any, Any]
+
+#: Odometry between two updates is composed into one prediction with the summed covariance of
+#: its steps (see :func:`beaconnav.motion.accumulate`); a composite longer than this is cut
+#: into pieces, so the first-order covariance stays good through long range gaps.
+MOTION_PIECE_M = 1.0
+MOTION_PIECE_RAD = 0.5
+
+
+class PendingMotion:
+    """Odometry not yet applied to the particles: pieces of composed steps.
+
+    A piece of one step is applied with the exact motion model (covariance ``None``); a piece
+    of several with the Gaussian of their summed covariances. Perturbing a composite as if it
+    were one step would make its noise depend on how often ranges arrive (the model's
+    variances grow with the square of a step).
+    """
+
+    def __init__(self) -> None:
+        self._pieces: list[tuple[tuple[float, float, float], FloatArray | None]] = []
+        self._increment: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self._covariance: FloatArray = np.zeros((3, 3))
+        self._first: tuple[float, float, float] | None = None
+        self._steps = 0
+
+    def add(self, step: tuple[float, float, float], noise: OdometryNoise) -> None:
+        if self._steps == 0:
+            self._first = step
+        self._increment, self._covariance = accumulate(
+            self._increment, self._covariance, step, noise
+        )
+        self._steps += 1
+        if (
+            math.hypot(self._increment[0], self._increment[1]) > MOTION_PIECE_M
+            or abs(self._increment[2]) > MOTION_PIECE_RAD
+        ):
+            self._close()
+
+    def _close(self) -> None:
+        if self._steps == 1:
+            self._pieces.append((self._first or self._increment, None))
+        elif self._steps > 1:
+            self._pieces.append((self._increment, self._covariance))
+        self._increment = (0.0, 0.0, 0.0)
+        self._covariance = np.zeros((3, 3))
+        self._first = None
+        self._steps = 0
+
+    def take(self) -> list[tuple[tuple[float, float, float], FloatArray | None]]:
+        """The pieces in order (and nothing pending afterwards)."""
+        self._close()
+        pieces = self._pieces
+        self._pieces = []
+        return pieces
 
 
 class Localizer:
@@ -189,21 +287,27 @@ class Localizer:
             self.filter.init_uniform()
             self.stats.initialisations["uniform"] += 1
             self._awaiting_lateration = True
-        self._pending_motion: tuple[float, float, float] | None = None
+        self._motion = PendingMotion()
         self._items: list[_Item] = []
         self._batch_beacons: set[int] = set()
         self._batch_start_s = 0.0
         self._batch_t_s = 0.0
         self._last_t_s = -math.inf
         self._misses_while_visible: Counter[int] = Counter()
+        #: Latest range per beacon index (for lateration and the injection annuli).
+        self._recent: dict[int, RecentRange] = {}
+        self._z_max_m = self.config.ranges.z_max_m
+        self._calibration = deployment.calibration
+        self._log_outlier = math.log(2.0 * self.config.ranges.outlier_density())
+        #: Time of the last estimate handed out (rate_hz coasting starts after it).
+        self.last_output_s = -math.inf
 
     # ------------------------------------------------------------------ input
     def feed(self, event: Event) -> PoseEstimate | None:
         """Take one event; returns an estimate when it closed an update."""
         self.stats.events[type(event).__name__] += 1
         if isinstance(event, OdometryEvent):
-            self._odometry(event)
-            return None
+            return self._odometry(event)
         if isinstance(event, RangeEvent | TimeoutEvent):
             return self._measurement(event)
         return None
@@ -212,20 +316,33 @@ class Localizer:
         """End of stream: flush the open update."""
         return self._flush()
 
-    def _odometry(self, event: OdometryEvent) -> None:
+    def coast(self, t_s: float) -> PoseEstimate:
+        """An estimate at ``t_s`` from odometry alone (closes any open update first)."""
+        estimate = self._flush()
+        for step, covariance in self._motion.take():
+            self.filter.predict(step, covariance)
+        if estimate is None or estimate.t_s < t_s:
+            estimate = self.filter.estimate(t_s)
+        self.last_output_s = max(self.last_output_s, estimate.t_s)
+        return estimate
+
+    def _odometry(self, event: OdometryEvent) -> PoseEstimate | None:
         values = (event.t_s, event.dx_m, event.dy_m, event.dtheta_rad)
         if not all(math.isfinite(v) for v in values):
             self.stats.non_finite += 1
-            return
+            return None
+        estimate = None
+        if self.options.update_policy == "odometry" and any(
+            item[0] != "odometry" for item in self._items
+        ):
+            estimate = self._flush()
         if event.t_s < self._last_t_s:
             self.stats.time_backwards += 1
         else:
             self._last_t_s = event.t_s
-        increment = (event.dx_m, event.dy_m, event.dtheta_rad)
-        self._pending_motion = (
-            increment if self._pending_motion is None else compose(self._pending_motion, increment)
-        )
+        self._motion.add((event.dx_m, event.dy_m, event.dtheta_rad), self.config.odometry)
         self.stats.odometry_used += 1
+        return estimate
 
     def _measurement(self, event: RangeEvent | TimeoutEvent) -> PoseEstimate | None:
         if not math.isfinite(event.t_s) or (
@@ -243,28 +360,51 @@ class Localizer:
         if isinstance(event, RangeEvent) and event.range_m < 0.0:
             self.stats.invalid_ranges += 1
             return None
+        if isinstance(event, RangeEvent) and self._calibration is not None:
+            # The deployment's calibration block: the host's residual, applied here once.
+            event = next(correct_ranges([event], self._calibration))  # type: ignore[assignment]
+        if isinstance(event, RangeEvent) and event.range_m > self._z_max_m:
+            self.stats.ranges_out_of_range += 1
+            return None
         if isinstance(event, TimeoutEvent) and event.reason not in MISS_REASONS:
             self.stats.timeouts_without_evidence[_reason_name(event.reason)] += 1
             return None
         self._last_t_s = event.t_s
         estimate = None
-        if self._items and (
-            index in self._batch_beacons
-            or event.t_s - self._batch_start_s > self.options.batch_window_s
-        ):
+        if self._items and self._closes_update(index, event.t_s):
             estimate = self._flush()
         if not self._items:
             self._batch_start_s = event.t_s
-        if self._pending_motion is not None:
-            self._items.append(("odometry", self._pending_motion, None))
-            self._pending_motion = None
+        self._items.extend(("odometry", step, cov) for step, cov in self._motion.take())
         if isinstance(event, RangeEvent):
-            self._items.append(("range", index, event.range_m))
+            self._items.append(("range", index, (event.range_m, event.sigma_m)))
+            sigma_m = (
+                event.sigma_m
+                if event.sigma_m is not None
+                else self.config.ranges.sigma_at(event.range_m)
+            )
+            self._recent[index] = RecentRange(index, event.range_m, sigma_m, event.t_s)
         else:
             self._items.append(("timeout", index, None))
         self._batch_beacons.add(index)
         self._batch_t_s = event.t_s
         return estimate
+
+    def _closes_update(self, index: int, t_s: float) -> bool:
+        """Does a measurement at ``t_s`` from beacon ``index`` start a new update?"""
+        has_measurement = any(item[0] != "odometry" for item in self._items)
+        policy = self.options.update_policy
+        if policy == "arrival":
+            return has_measurement and t_s > self._batch_t_s
+        if policy == "odometry":
+            return False  # odometry closes updates (see _odometry)
+        return (
+            index in self._batch_beacons or t_s - self._batch_start_s > self.options.batch_window_s
+        )
+
+    def _recent_ranges(self, window_s: float) -> list[RecentRange]:
+        now = self._batch_t_s
+        return [r for r in self._recent.values() if now - r.t_s <= window_s]
 
     # ------------------------------------------------------------------ one update
     def _flush(self) -> PoseEstimate | None:
@@ -273,10 +413,12 @@ class Localizer:
         items = self._items
         self._items = []
         self._batch_beacons = set()
-        ranges = [(int(a), float(b)) for kind, a, b in items if kind == "range"]
+        range_count = sum(1 for item in items if item[0] == "range")
         solutions: list[LaterationResult] | None = None
-        if self._awaiting_lateration and len(ranges) >= 3:
-            solutions = self._laterate(ranges)
+        if self._awaiting_lateration and range_count:
+            window = self._recent_ranges(self.options.lateration_window_s)
+            if len(window) >= 3:
+                solutions = self._laterate([(r.index, r.range_m) for r in window])
             if solutions:
                 self.filter.init_poses(self._around(solutions, self.filter.n))
                 self.stats.initialisations["lateration"] += 1
@@ -286,10 +428,10 @@ class Localizer:
         pf = self.filter
         for kind, first, second in items:
             if kind == "odometry":
-                pf.predict(first)
+                pf.predict(first, second)
             elif kind == "range":
-                pf.update_range(first, second)
-                self.stats.ranges_used += 1
+                range_m, sigma_m = second
+                pf.update_range(first, range_m, sigma_m)
                 self._misses_while_visible[first] = 0
                 if first in self._dead_indices():
                     beacon_id = int(self.beacons.ids[first])
@@ -297,9 +439,16 @@ class Localizer:
                     log.info("beacon %d answers again", beacon_id)
             else:
                 self._timeout(first)
-        proposal = self._proposal(ranges, solutions)
+        proposal = self._proposal() if range_count else None
         before = pf.resample_count
         estimate = pf.finish_update(self._batch_t_s, proposal)
+        if range_count:
+            evidence = pf.last_range_evidence
+            if evidence is not None and evidence < self._log_outlier:
+                self.stats.ranges_rejected += range_count
+            else:
+                self.stats.ranges_used += range_count
+        self.last_output_s = max(self.last_output_s, estimate.t_s)
         self.stats.updates += 1
         self.stats.resamples += pf.resample_count - before
         self.stats.injected_particles += estimate.injected
@@ -380,28 +529,21 @@ class Localizer:
         poses[:, 2] = self.rng.uniform(-math.pi, math.pi, count)
         return poses
 
-    def _proposal(
-        self, ranges: list[tuple[int, float]], solutions: list[LaterationResult] | None
-    ) -> InjectionProposal | None:
-        if len(ranges) < 3:
-            return None
-        cache: dict[str, list[LaterationResult]] = {}
-        if solutions is not None:
-            cache["solutions"] = solutions
+    def _proposal(self) -> InjectionProposal:
+        recent = self._recent_ranges(self.options.recent_window_s)
+        now_s = self._batch_t_s
 
         def propose(count: int, rng: np.random.Generator) -> FloatArray:
-            if "solutions" not in cache:
-                cache["solutions"] = self._laterate(ranges)
-            found = cache["solutions"]
-            if not found:
-                return self.filter.uniform_poses(count)
-            near = round(count * self.options.lateration_injection_share)
-            uniform = count - near
-            parts = [self._around(found, near)]
-            if uniform:
-                xy = sample_free(self.area, uniform, rng)
-                parts.append(np.column_stack((xy, rng.uniform(-math.pi, math.pi, uniform))))
-            return np.concatenate(parts)
+            return annulus_poses(
+                recent,
+                now_s,
+                self.beacons,
+                self.filter.free_space(),
+                count,
+                rng,
+                height_m=self._heights,
+                motion_m_per_s=self.options.motion_m_per_s,
+            )
 
         return propose
 
@@ -428,7 +570,26 @@ def run_localizer(
         initial_covariance=initial_covariance,
         options=options,
     )
+    yield from drive(localizer, events)
+
+
+def drive(localizer: Localizer, events: Iterable[Event]) -> Iterator[PoseEstimate]:
+    """Feed ``events`` to ``localizer``; yield its estimates (and the rate_hz poses in gaps)."""
+    period_s = None if localizer.options.rate_hz is None else 1.0 / localizer.options.rate_hz
     for event in events:
+        if (
+            period_s is not None
+            and event.t_s is not None
+            and math.isfinite(localizer.last_output_s)
+            and localizer.last_output_s + period_s < event.t_s
+        ):
+            # Every earlier event is in (ticks before them were handed out when they came):
+            # close the open update, then coast through the gap up to this event.
+            flushed = localizer.finish()
+            if flushed is not None:
+                yield flushed
+            while localizer.last_output_s + period_s < event.t_s:
+                yield localizer.coast(localizer.last_output_s + period_s)
         estimate = localizer.feed(event)
         if estimate is not None:
             yield estimate

@@ -4,6 +4,9 @@ Inputs are JSON-lines files:
 
 * truth: pose lines ``{"t", "x", "y", "theta_deg"}`` and waypoint markers
   ``{"t", "waypoint": i}`` (``x``, ``y`` optional: the truth pose at ``t`` is used otherwise);
+  ``beaconnav simulate`` also writes its parameters ``{"world": {...}}`` (the true range and
+  odometry noise, the schedule) and one line per ping ``{"t", "ping": beacon_id, "outcome",
+  "reported", ...}``: the bound is computed from exactly those;
 * poses: the localiser's output ``{"t", "x", "y", ...}``.
 
 The error of an estimate is its distance from the truth interpolated (linearly) at the
@@ -12,16 +15,18 @@ between waypoint i and where the robot believed it was when it reached it, i.e. 
 estimate at or before the marker's time. Lines that are not JSON objects with finite numbers
 are counted and skipped, never fatal; a file with no usable line is.
 
-error / PCRB: the bound needs to know which ranges were measured; the truth file does not
-say, so the schedule is modelled as the firmware's: one beacon per ``ping_period_s`` slot in
-round-robin order, measured when its coverage (and the map's walls) say it is heard. The
-bound is the deterministic-path PCRB of :mod:`beaconnav.localize.pcrb`, started from the
-localiser's default prior (5 cm, 5 cm, 5 degrees).
+error / PCRB (:func:`bound_for_truth`): the bound must use the noise the data were made with
+and only the ranges that were measured. A simulated truth says both (its world header and
+its ping lines: a ping informs the bound when it gave a clean range), and
+:func:`beaconnav.localize.pcrb.pcrb_along_pings` sums the odometry noise tick by tick (the
+truth's pose lines are the odometry ticks). For a real run the caller gives the schedule (the
+beacon ids the board pinged in turn, one per ``ping_period_s``; a ping counts where coverage
+and walls say it is heard) and the noise. Both start from the localiser's default prior
+(5 cm, 5 cm, 5 degrees).
 """
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,12 +34,19 @@ from typing import Any
 
 import numpy as np
 
+from beaconnav._types import FloatArray
 from beaconnav.deployment import Deployment
 from beaconnav.errors import InputFileError
+from beaconnav.limits import check_size, is_bounded_number, loads_json
 from beaconnav.localize.coverage import BeaconTable, Visibility
-from beaconnav.localize.maps import FloatArray, LocalizerMap
-from beaconnav.localize.motion import OdometryNoise, wrap_scalar
-from beaconnav.localize.pcrb import pcrb, position_bound_m
+from beaconnav.localize.maps import LocalizerMap
+from beaconnav.localize.motion import OdometryNoise
+from beaconnav.localize.pcrb import pcrb_along_pings, position_bound_m
+from beaconnav.protocol.constants import TIMING_DEFAULT_SLOT_US
+
+# The firmware's default ping slot (spec constants timing.default_slot_us, >= the SRF04 trigger
+# interval).
+DEFAULT_PING_PERIOD_S = TIMING_DEFAULT_SLOT_US / 1e6
 
 
 @dataclass
@@ -42,6 +54,8 @@ class JsonLines:
     path: Path
     rows: list[dict[str, Any]] = field(default_factory=list)
     problems: list[tuple[int, str]] = field(default_factory=list)
+    #: A simulated truth's ``{"world": {...}}`` header (true noise, schedule), if any.
+    world: dict[str, Any] | None = None
 
     def summary(self, limit: int = 3) -> str:
         shown = "; ".join(f"line {n}: {p}" for n, p in self.problems[:limit])
@@ -62,14 +76,20 @@ def read_json_lines(path: str | Path, what: str, required: tuple[str, ...]) -> J
         if not line.strip():
             continue
         try:
-            row = json.loads(line)
-        except json.JSONDecodeError as error:
-            result.problems.append((number, f"not JSON ({error.msg})"))
+            row = loads_json(line)
+        except ValueError as error:
+            result.problems.append((number, f"not JSON ({getattr(error, 'msg', error)})"))
             continue
         if not isinstance(row, dict):
             result.problems.append((number, "not a JSON object"))
             continue
-        keys = ("t", "waypoint") if "waypoint" in row else required
+        if "world" in row:  # the simulated world's parameters: no time, nothing to check
+            if isinstance(row["world"], dict):
+                result.world = row["world"]
+            continue
+        keys = (
+            ("t", "waypoint") if "waypoint" in row else ("t", "ping") if "ping" in row else required
+        )
         bad = [k for k in keys if not _finite(row.get(k))]
         if bad:
             result.problems.append((number, f"missing or non-finite {', '.join(bad)}"))
@@ -79,7 +99,7 @@ def read_json_lines(path: str | Path, what: str, required: tuple[str, ...]) -> J
 
 
 def _finite(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    return is_bounded_number(value)
 
 
 @dataclass(frozen=True)
@@ -127,6 +147,10 @@ class Score:
 class Truth:
     poses: FloatArray  # (K, 4): t, x, y, theta_rad, sorted by t
     markers: list[tuple[float, int, float | None, float | None]]
+    path: Path | None = None
+    #: (t_s, beacon id, gave a clean range) per ping of a simulated truth, in time order.
+    pings: list[tuple[float, int, bool]] = field(default_factory=list)
+    world: dict[str, Any] | None = None
 
     def at(self, times_s: FloatArray) -> FloatArray:
         t = self.poses[:, 0]
@@ -138,7 +162,12 @@ class Truth:
 def parse_truth(lines: JsonLines) -> Truth:
     poses: list[tuple[float, float, float, float]] = []
     markers: list[tuple[float, int, float | None, float | None]] = []
+    pings: list[tuple[float, int, bool]] = []
     for row in lines.rows:
+        if "ping" in row:
+            clean = row.get("outcome") == "clean" and row.get("reported") == "RANGE"
+            pings.append((float(row["t"]), int(row["ping"]), clean))
+            continue
         if "waypoint" in row:
             x = float(row["x"]) if _finite(row.get("x")) else None
             y = float(row["y"]) if _finite(row.get("y")) else None
@@ -155,57 +184,80 @@ def parse_truth(lines: JsonLines) -> Truth:
     if not poses:
         raise InputFileError(lines.path, "no truth poses ({t, x, y, theta_deg} lines)")
     array = np.array(sorted(poses), dtype=np.float64)
-    return Truth(array, sorted(markers))
+    return Truth(array, sorted(markers), lines.path, sorted(pings), lines.world)
 
 
 def parse_poses(lines: JsonLines) -> FloatArray:
     rows = [
-        (float(r["t"]), float(r["x"]), float(r["y"])) for r in lines.rows if "waypoint" not in r
+        (float(r["t"]), float(r["x"]), float(r["y"]))
+        for r in lines.rows
+        if "waypoint" not in r and "ping" not in r
     ]
     if not rows:
         raise InputFileError(lines.path, "no poses ({t, x, y} lines)")
     return np.array(sorted(rows), dtype=np.float64)
 
 
-def bound_along_truth(
+def bound_for_truth(
     truth: Truth,
     deployment: Deployment,
     area: LocalizerMap | None = None,
-    ping_period_s: float = 0.031,
-    sigma0_m: float = 0.01,
-    sigma_per_m: float = 0.002,
+    schedule: tuple[int, ...] | None = None,
+    ping_period_s: float | None = None,
+    sigma0_m: float | None = None,
+    sigma_per_m: float | None = None,
     odometry: OdometryNoise | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """(times, position PCRB) on a ping-slot time grid along the truth path."""
+    """(ping times, position PCRB): from the truth's pings and world header when it has them
+    and neither ``schedule`` nor ``ping_period_s`` is given (noise arguments override only what
+    they name); else from ``schedule`` (default: the board's, the deployment's first 8 beacons)
+    at one ping per ``ping_period_s`` (default: the protocol's slot)."""
     beacons = BeaconTable.from_deployment(deployment)
-    visibility = Visibility(beacons, area)
+    index = beacons.index_of()
+    world = truth.world or {}
+    noise = world.get("range_noise") or {}
+    sigma0 = sigma0_m if sigma0_m is not None else float(noise.get("sigma0_m", 0.01))
+    sigma_per = sigma_per_m if sigma_per_m is not None else float(noise.get("sigma_per_m", 0.002))
+    if odometry is None:
+        recorded = world.get("odometry_noise")
+        odometry = OdometryNoise(**recorded) if isinstance(recorded, dict) else OdometryNoise()
+    receiver = world.get("receiver_height_m")
+    heights = beacons.height_m - float(receiver) if receiver is not None else None
+    where = str(truth.path) if truth.path is not None else "truth"
     start, stop = float(truth.poses[0, 0]), float(truth.poses[-1, 0])
-    times = np.arange(start, stop + 1e-9, ping_period_s)
-    t = truth.poses[:, 0]
-    x = np.interp(times, t, truth.poses[:, 1])
-    y = np.interp(times, t, truth.poses[:, 2])
-    theta = np.interp(times, t, np.unwrap(truth.poses[:, 3]))
-    poses = np.column_stack((x, y, theta))
-    increments = np.zeros_like(poses)
-    for k in range(1, len(poses)):
-        c, s = math.cos(theta[k - 1]), math.sin(theta[k - 1])
-        dx, dy = x[k] - x[k - 1], y[k] - y[k - 1]
-        increments[k] = (c * dx + s * dy, -s * dx + c * dy, wrap_scalar(theta[k] - theta[k - 1]))
-    measured: list[list[int]] = []
-    for k in range(len(poses)):
-        index = k % len(beacons)
-        heard = bool(visibility.visible(index, x[k : k + 1], y[k : k + 1])[0])
-        measured.append([index] if heard else [])
+    check_size(stop - start, "the truth's time span, in seconds,", "max_duration_s", where)
+    if truth.pings and schedule is None and ping_period_s is None:
+        unknown = sorted({b for _t, b, _c in truth.pings if b not in index})
+        if unknown:
+            raise InputFileError(
+                where, f"pings of beacons {unknown} that the deployment does not have"
+            )
+        times = np.array([t for t, _b, _c in truth.pings])
+        indices = [index[b] for _t, b, _c in truth.pings]
+        clean = [c for _t, _b, c in truth.pings]
+    else:
+        ids = schedule if schedule is not None else tuple(deployment.beacon_ids()[:8])
+        missing = [b for b in ids if b not in index]
+        if missing:
+            raise InputFileError(where, f"schedule names beacons {missing} not in the deployment")
+        period_s = ping_period_s if ping_period_s is not None else DEFAULT_PING_PERIOD_S
+        check_size(
+            (stop - start) / period_s,
+            f"the bound's time steps (one per --ping-period-s {period_s:g} s)",
+            "max_samples",
+            where,
+        )
+        times = np.arange(start, stop + 1e-9, period_s)
+        indices = [index[ids[k % len(ids)]] for k in range(len(times))]
+        visibility = Visibility(beacons, area)
+        at = truth.at(times)
+        clean = [
+            bool(visibility.visible(i, at[k : k + 1, 0], at[k : k + 1, 1])[0])
+            for k, i in enumerate(indices)
+        ]
     prior = np.diag([0.05**2, 0.05**2, math.radians(5.0) ** 2])
-    bounds = pcrb(
-        poses,
-        increments,
-        measured,
-        beacons,
-        odometry if odometry is not None else OdometryNoise(),
-        sigma0_m,
-        sigma_per_m,
-        prior,
+    bounds = pcrb_along_pings(
+        truth.poses, times, indices, clean, beacons, odometry, sigma0, sigma_per, prior, heights
     )
     return times, position_bound_m(bounds)
 

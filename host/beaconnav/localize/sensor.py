@@ -4,8 +4,14 @@ For a particle at predicted range ``r`` (3-D when the beacon's ``height_m`` and 
 receiver height are known) a measured range ``z`` has the density
 
     p(z | detected) = w_hit  * N(z; r, sigma(r)^2)    sigma(r) = sigma0_m + sigma_per_m * r
-                    + w_nlos * Exp(z - r; nlos_scale_m)  only z >= r: wall echoes are longer
+                    + w_nlos * Exp(z - r; tail_scale_sigmas * sigma(r))   z >= r only
                     + w_rand * U(z; 0, z_max_m)          the floor: no range has zero weight
+
+The tail (wall echoes, multipath: always longer than the straight path) scales with sigma, so
+one configuration suits ultrasound (sigma ~1 cm, echoes ~0.1-0.3 m longer) and radio ranging at
+tens of metres (sigma ~0.3 m, biases of metres) alike: a bias of a few tail scales is unlikely,
+not impossible, and never collapses the particle set. Ranges beyond ``z_max_m`` are not
+weighed at all (the runner counts them as out of range).
 
 and a detection happens with probability ``p_detect_visible`` where the beacon is visible from
 the particle (coverage model, walls) and ``p_detect_hidden`` where it is not. So
@@ -24,7 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from beaconnav.localize.maps import BoolArray, Float32Array, FloatArray
+from beaconnav._types import BoolArray, Float32Array, FloatArray
+from beaconnav.protocol.constants import RANGE_CAPTURE_MAX_MM
 
 _SQRT_2PI = math.sqrt(2.0 * math.pi)
 
@@ -35,9 +42,11 @@ class RangeNoise:
     sigma_per_m: float = 0.002
     w_hit: float = 0.88
     w_nlos: float = 0.06
-    nlos_scale_m: float = 0.3
+    #: Scale of the long-range tail in units of sigma at the measured range.
+    tail_scale_sigmas: float = 10.0
     w_rand: float = 0.06
-    z_max_m: float = 6.0
+    # The longest range a board reports (protocol constants range.capture_max_mm).
+    z_max_m: float = RANGE_CAPTURE_MAX_MM / 1000.0
     p_detect_visible: float = 0.95
     p_detect_hidden: float = 0.1
 
@@ -45,19 +54,28 @@ class RangeNoise:
         sigma: FloatArray = self.sigma0_m + self.sigma_per_m * range_m
         return sigma
 
+    def sigma_at(self, range_m: float) -> float:
+        return max(self.sigma0_m + self.sigma_per_m * range_m, 1e-6)
+
+    def outlier_density(self) -> float:
+        """Density of the uniform outlier component: a range explained no better than this
+        carries no information (the runner counts it as rejected)."""
+        return self.w_rand / self.z_max_m
+
 
 def range_log_likelihood(
     measured_m: float, predicted_m: FloatArray, visible: BoolArray, noise: RangeNoise
 ) -> FloatArray:
     """log p(range measured_m | particle) for every particle."""
-    sigma = noise.sigma0_m + noise.sigma_per_m * predicted_m
+    sigma = np.maximum(noise.sigma0_m + noise.sigma_per_m * predicted_m, 1e-6)
     residual = measured_m - predicted_m
     z = residual / sigma
     density = (noise.w_hit / _SQRT_2PI) * np.exp(-0.5 * z * z) / sigma
     if noise.w_nlos > 0.0:
         # Only positive residuals; clipping at 0 keeps exp() from overflowing on the others.
-        tail = np.exp(-np.maximum(residual, 0.0) / noise.nlos_scale_m)
-        density += (noise.w_nlos / noise.nlos_scale_m) * tail * (residual >= 0.0)
+        scale = noise.tail_scale_sigmas * sigma
+        tail = np.exp(-np.maximum(residual, 0.0) / scale)
+        density += (noise.w_nlos / scale) * tail * (residual >= 0.0)
     floor = noise.w_rand / noise.z_max_m if 0.0 <= measured_m <= noise.z_max_m else 1e-12
     density += floor
     detect = np.where(visible, noise.p_detect_visible, noise.p_detect_hidden)
@@ -85,8 +103,10 @@ class RangeLikelihoodTable:
       at most (|z - r| / sigma) / (2 * steps_per_sigma): 0.05 at three sigma).
 
     Tables are cached per sigma, quantised to 1 %; residuals beyond the table take its end
-    values (the outlier floor: the Gaussian is e^-50 down at -10 sigma, the NLOS tail e^-15
-    down at +15 scales).
+    values (the outlier floor: the Gaussian is e^-50 down at -10 sigma, the tail e^-15 down
+    at +15 scales). A range's own sigma (``sigma_m``) replaces the model's.
+
+    The tail's scale is taken at sigma(z) too (not sigma(r)), for the same reason.
     """
 
     def __init__(self, noise: RangeNoise, steps_per_sigma: int = 32) -> None:
@@ -102,14 +122,15 @@ class RangeLikelihoodTable:
         sigma = 1.01**key
         step = sigma / self.steps_per_sigma
         low = -10.0 * sigma
-        high = 10.0 * sigma + (15.0 * self.noise.nlos_scale_m if self.noise.w_nlos > 0 else 0)
+        tail_scale = self.noise.tail_scale_sigmas * sigma
+        high = 10.0 * sigma + (15.0 * tail_scale if self.noise.w_nlos > 0 else 0)
         residuals = low + step * np.arange(math.ceil((high - low) / step) + 1)
         noise = self.noise
         z = residuals / sigma
         density = (noise.w_hit / _SQRT_2PI) * np.exp(-0.5 * z * z) / sigma
         if noise.w_nlos > 0.0:
-            tail = np.exp(-np.maximum(residuals, 0.0) / noise.nlos_scale_m)
-            density += (noise.w_nlos / noise.nlos_scale_m) * tail * (residuals >= 0.0)
+            tail = np.exp(-np.maximum(residuals, 0.0) / tail_scale)
+            density += (noise.w_nlos / tail_scale) * tail * (residuals >= 0.0)
         density += noise.w_rand / noise.z_max_m
         table = np.log(density)
         if len(self._cache) > 256:
@@ -119,7 +140,10 @@ class RangeLikelihoodTable:
         return entry
 
     def log_likelihood(
-        self, measured_m: float, predicted_m: FloatArray | Float32Array
+        self,
+        measured_m: float,
+        predicted_m: FloatArray | Float32Array,
+        sigma_m: float | None = None,
     ) -> FloatArray:
         """log p(z | detected) per particle (without the detection probability).
 
@@ -128,7 +152,8 @@ class RangeLikelihoodTable:
         noise = self.noise
         if not 0.0 <= measured_m <= noise.z_max_m:
             return np.full(len(predicted_m), math.log(1e-12))
-        table, low, inv_step = self._table(noise.sigma0_m + noise.sigma_per_m * measured_m)
+        sigma = noise.sigma_at(measured_m) if sigma_m is None else max(sigma_m, 1e-6)
+        table, low, inv_step = self._table(sigma)
         # index = (z - r - low) / step + 0.5, rounded down, clamped to the table's ends
         # (clamping the floats is ~3x cheaper than take(mode="clip")).
         predicted_m *= predicted_m.dtype.type(-inv_step)

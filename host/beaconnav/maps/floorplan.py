@@ -21,16 +21,14 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-FloatArray = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
-IntArray = npt.NDArray[np.int64]
+from beaconnav._types import BoolArray, FloatArray, Int8Array, IntArray
 
 FREE, OCCUPIED, UNKNOWN = 0, 1, 2
 
 
 @dataclass
 class FloorPlan:
-    cell_state: npt.NDArray[np.int8]
+    cell_state: Int8Array
     resolution_m: float
     origin_xy: tuple[float, float]
     walls: FloatArray
@@ -66,6 +64,22 @@ class FloorPlan:
             self.origin_xy[1],
             self.origin_xy[0] + width,
             self.origin_xy[1] + height,
+        )
+
+    def known_bounds(self, margin_m: float = 0.5) -> tuple[float, float, float, float]:
+        """``(x_min, y_min, x_max, y_max)`` of the cells that are not unknown, widened by
+        ``margin_m`` and clipped to the grid: what a picture shows (a SLAM map is mostly
+        unknown padding). The whole grid when every cell is unknown."""
+        rows, cols = np.nonzero(self.cell_state != UNKNOWN)
+        if rows.size == 0:
+            return self.bounds
+        res, (ox, oy) = self.resolution_m, self.origin_xy
+        x0, y0, x1, y1 = self.bounds
+        return (
+            max(x0, ox + cols.min() * res - margin_m),
+            max(y0, oy + rows.min() * res - margin_m),
+            min(x1, ox + (cols.max() + 1) * res + margin_m),
+            min(y1, oy + (rows.max() + 1) * res + margin_m),
         )
 
     @property
@@ -200,7 +214,7 @@ def grid_corners(
 
 
 def floor_plan_from_grid(
-    cell_state: npt.NDArray[np.int8],
+    cell_state: Int8Array,
     resolution_m: float,
     origin_xy: tuple[float, float],
     source: Path | None = None,

@@ -30,6 +30,25 @@ def load_map(path: str | Path) -> FloorPlan:
     )
 
 
+def map_input_files(path: str | Path | None) -> list[Path]:
+    """The files reading map ``path`` touches: the YAML and, for a ROS map, its image.
+
+    For the output policy's "never overwrite an input" check, before any work: a YAML that
+    cannot be read yields just itself (loading it reports the problem properly later).
+    """
+    if path is None:
+        return []
+    files = [Path(path)]
+    try:
+        located = load_located_yaml(path, "map file")
+    except InputFileError:
+        return files
+    image = located.data.get("image") if isinstance(located.data, dict) else None
+    if isinstance(image, str) and image:
+        files.append(located.path.parent / image)
+    return files
+
+
 def save_map(plan: FloorPlan, path: str | Path, map_format: str = "ros") -> None:
     """Write ``plan``: ``ros`` writes ``path`` + a PGM beside it; ``plain`` one YAML."""
     if map_format == "ros":

@@ -38,18 +38,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 import yaml
 from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from beaconnav._types import BoolArray, FloatArray, IntArray
 from beaconnav.errors import BeaconnavError, InputFileError
 from beaconnav.fileio import write_text_atomic
+from beaconnav.limits import check_size
 from beaconnav.maps.floorplan import FloorPlan
 from beaconnav.yamlio import load_located_yaml, validate
-
-FloatArray = npt.NDArray[np.float64]
 
 DEFAULT_WEIGHT_RADIUS_M = 0.5
 
@@ -181,12 +180,12 @@ def save_path(spec: PathSpec, path: str | Path) -> None:
     write_text_atomic(path, path_text(spec))
 
 
-def _grid_graph(plan: FloorPlan, traversable: npt.NDArray[np.bool_]) -> coo_matrix:
+def _grid_graph(plan: FloorPlan, traversable: BoolArray) -> coo_matrix:
     """8-connected graph over traversable cells (no corner cutting), weights in metres."""
     rows, cols = traversable.shape
     index = np.arange(rows * cols).reshape(rows, cols)
-    sources: list[npt.NDArray[np.int64]] = []
-    targets: list[npt.NDArray[np.int64]] = []
+    sources: list[IntArray] = []
+    targets: list[IntArray] = []
     weights: list[FloatArray] = []
     res = plan.resolution_m
     for d_row, d_col in ((0, 1), (1, 0), (1, 1), (1, -1)):
@@ -222,9 +221,7 @@ def route_path(plan: FloorPlan, spec: PathSpec) -> FloatArray:
     return route_with_waypoints(plan, spec)[0]
 
 
-def route_with_waypoints(
-    plan: FloorPlan, spec: PathSpec
-) -> tuple[FloatArray, npt.NDArray[np.int64]]:
+def route_with_waypoints(plan: FloorPlan, spec: PathSpec) -> tuple[FloatArray, IntArray]:
     """The route polyline and, per waypoint, the index of its vertex in the polyline."""
     points = np.array([[p.x, p.y] for p in spec.waypoints], dtype=np.float64)
     for i, point in enumerate(points):
@@ -267,7 +264,9 @@ def route_with_waypoints(
     waypoint_vertex = [0]
     n_vertices = 1
     for i in range(len(points) - 1):
-        _, predecessors = dijkstra(graph, indices=int(node[i]), return_predecessors=True)
+        # One source as a list (scipy-stubs type only array-like indices): one row per source.
+        _, predecessor_rows = dijkstra(graph, indices=[int(node[i])], return_predecessors=True)
+        predecessors = predecessor_rows[0]
         target = int(node[i + 1])
         chain = [target]
         while chain[-1] != node[i]:
@@ -311,6 +310,12 @@ def sample_path(plan: FloorPlan, spec: PathSpec, default_spacing_m: float = 0.1)
     length = float(arc[-1])
     if length <= 0:
         raise InputFileError(spec.source or "path", "the path has zero length")
+    check_size(
+        length / spacing,
+        f"{length:.1f} m of route at sample spacing {spacing:g} m, in samples,",
+        "max_samples",
+        spec.name,
+    )
     n = int(np.ceil(length / spacing - 1e-9))
     starts = np.arange(n) * spacing
     ends = np.minimum(starts + spacing, length)

@@ -29,6 +29,7 @@ import yaml
 
 from beaconnav.errors import InputFileError
 from beaconnav.fileio import write_text_atomic
+from beaconnav.limits import check_size
 from beaconnav.maps.floorplan import FREE, OCCUPIED, UNKNOWN, FloorPlan
 from beaconnav.yamlio import LocatedYaml, validate
 
@@ -65,8 +66,6 @@ PLAIN_MAP_SCHEMA: dict[str, Any] = {
 DEFAULT_RESOLUTION_M = 0.05
 #: Cells are grown by this much before the wall test, so edge-aligned walls still block.
 _WALL_GROW_M = 1e-6
-#: Refuse grids beyond this many cells (a typo in coordinates, not a building).
-MAX_CELLS = 20_000_000
 
 
 def read_plain_map(located: LocatedYaml) -> FloorPlan:
@@ -108,12 +107,16 @@ def plain_floor_plan(
     everything = np.asarray(coordinates, dtype=np.float64).reshape(-1, 2)
     low = everything.min(axis=0) - resolution_m
     high = everything.max(axis=0) + resolution_m
-    cols, rows = np.ceil((high - low) / resolution_m).astype(int)
-    if rows * cols > MAX_CELLS:
-        raise ValueError(
-            f"floor plan spans {high[0] - low[0]:.1f} x {high[1] - low[1]:.1f} m at "
-            f"{resolution_m} m/cell: {rows * cols} cells is more than {MAX_CELLS}"
-        )
+    cols_f, rows_f = np.ceil((high - low) / resolution_m)
+    # Floats first: a coordinate typo must be refused, not overflow an int or allocate.
+    check_size(
+        float(cols_f) * float(rows_f),
+        f"the routing grid of {high[0] - low[0]:.1f} x {high[1] - low[1]:.1f} m at "
+        f"{resolution_m:g} m/cell, in cells,",
+        "max_cells",
+        str(source or "floor plan"),
+    )
+    cols, rows = int(cols_f), int(rows_f)
     col_index, row_index = np.meshgrid(np.arange(cols), np.arange(rows))
     centre_x = low[0] + (col_index + 0.5) * resolution_m
     centre_y = low[1] + (row_index + 0.5) * resolution_m

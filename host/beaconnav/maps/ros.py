@@ -14,15 +14,18 @@ from __future__ import annotations
 
 import io
 import math
+import stat
+import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
-from PIL import Image, UnidentifiedImageError
+from PIL import Image, ImageFile, UnidentifiedImageError
 
-from beaconnav.errors import InputFileError
+from beaconnav.errors import BeaconnavError, InputFileError
 from beaconnav.fileio import write_files_atomic
+from beaconnav.limits import FLAGS, check_size, current
 from beaconnav.maps.floorplan import FREE, OCCUPIED, UNKNOWN, FloorPlan, floor_plan_from_grid
 from beaconnav.yamlio import LocatedYaml, validate
 
@@ -83,24 +86,64 @@ def read_ros_map(located: LocatedYaml) -> FloorPlan:
 
 
 def _read_image(path: Path, located: LocatedYaml) -> tuple[np.ndarray, np.ndarray | None]:
-    if not path.exists():
-        raise InputFileError(
-            located.path, f"map image {path} does not exist", located.line_of(("image",))
-        )
+    line = located.line_of(("image",))
     try:
-        with Image.open(path) as image:
-            image.load()
-            has_alpha = image.mode in ("LA", "RGBA", "PA") or "transparency" in image.info
-            rgba = image.convert("RGBA") if has_alpha else None
+        is_file = stat.S_ISREG(path.stat().st_mode)
+    except FileNotFoundError:
+        raise InputFileError(located.path, f"map image {path} does not exist", line) from None
+    except OSError as error:  # a name too long, a loop of links, no permission
+        raise InputFileError(
+            located.path, f"map image {path}: {error.strerror or error}", line
+        ) from None
+    if not is_file:
+        raise InputFileError(located.path, f"map image {path} is not a file", line)
+    budget_cells = current().max_cells
+    try:
+        with warnings.catch_warnings():
+            # Pillow's own bomb check warns at our budget and refuses at twice it; the budget
+            # check below is the one that speaks (it names the flag).
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            saved_limit, Image.MAX_IMAGE_PIXELS = Image.MAX_IMAGE_PIXELS, budget_cells
+            try:
+                image = Image.open(path)
+            finally:
+                Image.MAX_IMAGE_PIXELS = saved_limit
+        with image:
+            # The header gives the size: check the budget before decoding a single pixel.
+            width, height = image.size
+            check_size(width * height, f"map image {width} x {height} px", "max_cells", str(path))
             if image.mode in ("I", "I;16", "I;16B", "F"):
                 raise InputFileError(path, f"map image has {image.mode} pixels; need 8-bit")
-            rgb = np.asarray(image.convert("RGB"), dtype=np.float64)
+            # A truncated map image is refused whatever another library set process-wide
+            # (weasyprint, imported by `beaconnav sheet`, turns LOAD_TRUNCATED_IMAGES on).
+            saved_truncated, ImageFile.LOAD_TRUNCATED_IMAGES = (
+                ImageFile.LOAD_TRUNCATED_IMAGES,
+                False,
+            )
+            try:
+                image.load()
+            finally:
+                ImageFile.LOAD_TRUNCATED_IMAGES = saved_truncated
+            has_alpha = image.mode in ("LA", "RGBA", "PA") or "transparency" in image.info
+            alpha = np.asarray(image.convert("RGBA"))[:, :, 3].copy() if has_alpha else None
+            if image.mode == "L":
+                pixels = np.asarray(image, dtype=np.float64)
+            else:
+                # map_server's mean of the colour channels, one channel at a time.
+                rgb = image.convert("RGB")
+                pixels = np.zeros((height, width), dtype=np.float64)
+                for band in rgb.split():
+                    pixels += np.asarray(band, dtype=np.float64)
+                pixels /= 3.0
+    except Image.DecompressionBombError:
+        raise BeaconnavError(
+            f"{path}: map image would be more than twice the limit of {budget_cells:g} cells "
+            f"(raise it with {FLAGS['max_cells']} if this is really meant)"
+        ) from None
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as error:
         raise InputFileError(path, f"not a PGM/PNG image Pillow can read: {error}") from None
-    if rgb.size == 0:
+    if pixels.size == 0:
         raise InputFileError(path, "map image is empty")
-    pixels = rgb.mean(axis=2)
-    alpha = None if rgba is None else np.asarray(rgba)[:, :, 3]
     return pixels, alpha
 
 

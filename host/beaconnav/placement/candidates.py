@@ -1,6 +1,7 @@
 """Candidate beacon poses: mounting points x headings, wall-facing headings discarded.
 
-Default (paper, section V): every wall corner of the map (``FloorPlan.corner_xy``) with
+Default (paper, section V): every wall corner of the map (``FloorPlan.corner_xy``; on grid
+maps only real ones, :mod:`beaconnav.maps.walls`) with
 ``orientations`` evenly spaced headings (16: 0, 22.5, ..., 337.5 degrees). A heading is
 *wall-facing* -- and discarded -- unless the start of its beam axis is in free space: both probe
 points at half a cell along ``theta +/- 2 degrees`` must be free and in line of sight. At an
@@ -20,22 +21,21 @@ Poses at one mounting point share a ``location`` id; at most one beacon goes on 
 
 from __future__ import annotations
 
-import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 import yaml
 
+from beaconnav._types import BoolArray, FloatArray, IntArray
 from beaconnav.errors import InputFileError
 from beaconnav.fileio import write_text_atomic
+from beaconnav.geometry import SIGHT_LINE_NUDGE_M, beacon_sight_clear, walls_near
 from beaconnav.maps.floorplan import FloorPlan
-from beaconnav.placement.visibility import ORIGIN_NUDGE_M, line_of_sight, walls_near
+from beaconnav.maps.walls import MIN_WALL_AREA_M2, wall_corners
 from beaconnav.yamlio import load_located_yaml, validate
-
-FloatArray = npt.NDArray[np.float64]
 
 #: Angular offset of the two probes either side of the beam axis.
 PROBE_SPREAD_DEG = 2.0
@@ -77,7 +77,7 @@ class Candidates:
 
     xy: FloatArray
     theta_deg: FloatArray
-    location: npt.NDArray[np.int64]
+    location: IntArray
     location_xy: FloatArray
     labels: list[str | None] = field(default_factory=list)
 
@@ -98,35 +98,37 @@ def headings(orientations: int) -> FloatArray:
     return np.arange(orientations, dtype=np.float64) * (360.0 / orientations)
 
 
-def open_headings(
-    plan: FloorPlan, point_xy: FloatArray, theta_deg: FloatArray
-) -> npt.NDArray[np.bool_]:
+def open_headings(plan: FloorPlan, point_xy: FloatArray, theta_deg: FloatArray) -> BoolArray:
     """Which headings at ``point_xy`` are not wall-facing (rule in the module docstring)."""
     probe_m = 0.5 * plan.resolution_m
-    local_walls = walls_near(plan.walls, point_xy, 2 * probe_m)
+    # Only walls within a probe's reach matter (beacon_sight_clear narrows these per heading).
+    local_walls = walls_near(plan.walls, point_xy, probe_m + SIGHT_LINE_NUDGE_M)
     keep = np.ones(theta_deg.shape, dtype=np.bool_)
     for i, theta in enumerate(theta_deg):
-        origin = point_xy + ORIGIN_NUDGE_M * np.array(
-            [math.cos(math.radians(theta)), math.sin(math.radians(theta))]
-        )
         angles = np.radians(theta + np.array([-PROBE_SPREAD_DEG, PROBE_SPREAD_DEG]))
         probes = point_xy + probe_m * np.stack([np.cos(angles), np.sin(angles)], axis=1)
         keep[i] = bool(
             np.all(plan.is_free_point(probes))
-            and np.all(line_of_sight(origin, probes, local_walls))
+            and np.all(beacon_sight_clear(point_xy, float(theta), probes, local_walls))
         )
     return keep
 
 
 def candidates_from_points(
-    plan: FloorPlan, points: list[MountingPoint], orientations: int
+    plan: FloorPlan,
+    points: list[MountingPoint],
+    orientations: int,
+    progress: Callable[[float], None] | None = None,
 ) -> Candidates:
+    step = max(1, len(points) // 200)
     xy: list[FloatArray] = []
     theta: list[float] = []
     location: list[int] = []
     labels: list[str | None] = []
     location_xy: list[tuple[float, float]] = []
-    for point in points:
+    for number, point in enumerate(points):
+        if progress is not None and number % step == 0:
+            progress(number / len(points))
         here = np.array([point.x, point.y], dtype=np.float64)
         if point.theta_deg is not None:
             chosen = np.asarray(point.theta_deg, dtype=np.float64) % 360.0
@@ -151,10 +153,67 @@ def candidates_from_points(
     )
 
 
-def corner_candidates(plan: FloorPlan, orientations: int = 16) -> Candidates:
-    """The paper's candidates: wall corners x headings, wall-facing headings discarded."""
-    points = [MountingPoint(float(x), float(y)) for x, y in plan.corner_xy]
-    return candidates_from_points(plan, points, orientations)
+@dataclass(frozen=True)
+class Reach:
+    """Mounting points farther than ``reach_m`` from every ``sample_xy`` hear nothing: they
+    are dropped before any heading or coverage is computed."""
+
+    sample_xy: FloatArray
+    reach_m: float
+
+
+def near_samples(point_xy: FloatArray, reach: Reach) -> BoolArray:
+    """Which points have a sample within ``reach.reach_m`` (a k-d tree query)."""
+    from scipy.spatial import cKDTree
+
+    if point_xy.shape[0] == 0 or reach.sample_xy.shape[0] == 0:
+        return np.zeros(point_xy.shape[0], dtype=bool)
+    distance, _ = cKDTree(reach.sample_xy).query(
+        point_xy, k=1, distance_upper_bound=reach.reach_m * (1 + 1e-9) + 1e-9
+    )
+    return np.asarray(np.isfinite(distance), dtype=bool)
+
+
+@dataclass
+class CornerCounts:
+    """Mounting points left after each step of :func:`corner_candidates` (for the log and
+    the benchmark: "candidates before/after")."""
+
+    grid_corners: int = 0
+    on_real_walls: int = 0
+    simplified: int = 0
+    near_route: int = 0
+    poses: int = 0
+
+
+def corner_candidates(
+    plan: FloorPlan,
+    orientations: int = 16,
+    min_wall_area_m2: float = MIN_WALL_AREA_M2,
+    reach: Reach | None = None,
+    counts: CornerCounts | None = None,
+    tolerance_m: float | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> Candidates:
+    """The paper's candidates: wall corners x headings, wall-facing headings discarded. On grid
+    maps only the corners :func:`beaconnav.maps.walls.wall_corners` keeps (real walls
+    bordering known free space, no specks, staircases simplified); with ``reach``, only those
+    within reach of the route. ``counts`` (optional) receives the numbers left after each
+    step."""
+    counts = counts if counts is not None else CornerCounts()
+    corner_xy = plan.corner_xy
+    counts.grid_corners = counts.on_real_walls = counts.simplified = int(corner_xy.shape[0])
+    if plan.wall_polylines is None and corner_xy.size:
+        walls = wall_corners(plan, min_wall_area_m2, tolerance_m)
+        corner_xy = walls.xy
+        counts.on_real_walls, counts.simplified = walls.on_real_walls, walls.simplified
+    if reach is not None:
+        corner_xy = corner_xy[near_samples(corner_xy, reach)]
+    counts.near_route = int(corner_xy.shape[0])
+    points = [MountingPoint(float(x), float(y)) for x, y in corner_xy]
+    candidates = candidates_from_points(plan, points, orientations, progress)
+    counts.poses = candidates.k
+    return candidates
 
 
 def load_mounting_points(path: str | Path, plan: FloorPlan | None = None) -> list[MountingPoint]:

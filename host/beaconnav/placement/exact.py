@@ -39,10 +39,11 @@ from typing import Any
 
 import highspy
 import numpy as np
-from numpy.typing import NDArray
 
+from beaconnav._types import FloatArray, IntArray
 from beaconnav.errors import BeaconnavError
 from beaconnav.placement.search.compiled import CompiledProblem
+from beaconnav.placement.spacing import blocked_poses
 
 log = logging.getLogger(__name__)
 
@@ -70,7 +71,7 @@ def relative_gap(utility: float, upper_bound: float) -> float:
     return max(0.0, (upper_bound - utility) / upper_bound)
 
 
-def _levels(cp: CompiledProblem) -> NDArray[np.float64]:
+def _levels(cp: CompiledProblem) -> FloatArray:
     """(Δ1, Δ2, Δ3, Δs): utility increments of the level indicators."""
     u = cp.utility
     return np.array([u[1] - u[0], u[2] - u[1], u[3] - u[2], u[4] - u[3]])
@@ -111,13 +112,13 @@ def _count_triple_entries(cp: CompiledProblem) -> int:
 
 def _triple_sums(
     cp: CompiledProblem,
-) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+) -> tuple[IntArray, FloatArray, FloatArray]:
     """Sparse (a<b<c linear index, Σ w over samples all three cover, Σ w of those well-seen)."""
     k = cp.n_candidates
-    keys: list[NDArray[np.int64]] = []
-    w_all: list[NDArray[np.float64]] = []
-    w_seen: list[NDArray[np.float64]] = []
-    combos_by_size: dict[int, NDArray[np.int64]] = {}
+    keys: list[IntArray] = []
+    w_all: list[FloatArray] = []
+    w_seen: list[FloatArray] = []
+    combos_by_size: dict[int, IntArray] = {}
     for j in range(cp.n_samples):
         members = np.flatnonzero(cp.covers[:, j])
         m = members.size
@@ -161,15 +162,17 @@ def enumerate_optimum(
     single = cp.covers_f @ cp.weight  # Σ w over samples a covers
     pair = (cp.covers_f * cp.weight) @ cp.covers_f.T  # Σ w over samples both cover
     loc = cp.location
+    same_loc = cp.conflict[loc][:, loc]  # poses whose mounting points may not both be used
     if n == 1:
         values = base + d1 * single
         best = int(np.argmax(values))
         return ExactResult([best], float(values[best]), float(values[best]), True, k, "enumeration")
-    same_loc = loc[:, None] == loc[None, :]
     if n == 2:
         values2 = base + d1 * (single[:, None] + single[None, :] - pair) + d2 * pair
         values2[same_loc | np.tri(k, dtype=bool)] = -np.inf  # keep a < b, distinct locations
         flat2 = int(np.argmax(values2))
+        if not math.isfinite(float(values2.flat[flat2])):
+            raise BeaconnavError("no two candidate poses are far enough apart")
         value = float(values2.flat[flat2])
         pair_best = [flat2 // k, flat2 % k]
         return ExactResult(pair_best, value, value, True, math.comb(k, 2), "enumeration")
@@ -210,14 +213,16 @@ def enumerate_optimum(
         if progress is not None and a % 16 == 0:
             progress(a / k)
     if not math.isfinite(best_value):
-        raise BeaconnavError("no three candidate poses sit at three distinct mounting points")
+        raise BeaconnavError(
+            "no three candidate poses sit at three distinct mounting points far enough apart"
+        )
     return ExactResult(best_triple, best_value, best_value, True, evaluations, "enumeration")
 
 
 # ------------------------------------------------------------------ MILP
 
 
-def _reduced_candidates(cp: CompiledProblem) -> NDArray[np.int64]:
+def _reduced_candidates(cp: CompiledProblem) -> IntArray:
     """Candidates that cover something and are not dominated at their own mounting point.
 
     Pose i is dominated by pose i' at the same point when i' covers every sample i covers
@@ -292,10 +297,17 @@ def milp_optimum(
     inf = highspy.kHighsInf
     add_row(range(nz), [1.0] * nz, -inf, float(n))
     loc = cp.location[cand]
-    for point in np.unique(loc):
-        sharing = np.flatnonzero(loc == point).tolist()
+    points = np.unique(loc)
+    at_point = {int(p): np.flatnonzero(loc == p).tolist() for p in points}
+    for point in points:
+        sharing = at_point[int(point)]
         if len(sharing) > 1:
             add_row(sharing, [1.0] * len(sharing), -inf, 1.0)
+    # --min-spacing-m: at most one beacon on any two mounting points that are too close.
+    near = np.triu(cp.conflict[np.ix_(points, points)], 1)
+    for a_i, b_i in zip(*np.nonzero(near), strict=True):
+        pair = at_point[int(points[a_i])] + at_point[int(points[b_i])]
+        add_row(pair, [1.0] * len(pair), -inf, 1.0)
     for t, j in enumerate(samples):
         cov_cols = np.flatnonzero(covers[:, j])
         add_row(
@@ -357,20 +369,27 @@ def milp_optimum(
             highs.setSolution(sol)
     if progress is not None:
         progress(0.0)
-    highs.run()
+    _run_interruptibly(highs)
     info = highs.getInfo()
     status = highs.getModelStatus()
     col_value = np.asarray(highs.getSolution().col_value)
-    if col_value.size != n_cols:
+    has_solution = col_value.size == n_cols and bool(info.primal_solution_status)
+    if not has_solution and incumbent is None:
         raise BeaconnavError(
             f"the MILP solver returned no solution ({highs.modelStatusToString(status)})"
         )
-    chosen_cols = np.flatnonzero(col_value[:nz] > 0.5)
-    chosen = [int(cand[c]) for c in chosen_cols]
-    chosen = _fill_free_locations(cp, chosen, n)
+    if has_solution:
+        chosen_cols = np.flatnonzero(col_value[:nz] > 0.5)
+        chosen = _fill_free_locations(cp, [int(cand[c]) for c in chosen_cols], n)
+    else:  # stopped before HiGHS accepted any point: the warm start is the answer
+        chosen = list(incumbent or [])
     utility = cp.utility_of(chosen)
+    from_milp = has_solution
+    if incumbent is not None and cp.utility_of(list(incumbent)) > utility:
+        # A time-limited solve can end on a worse point than the start it was given.
+        chosen, utility, from_milp = list(incumbent), cp.utility_of(list(incumbent)), False
     model_value = float(info.objective_function_value) + base
-    if abs(model_value - utility) > 1e-6 * max(1.0, abs(utility)):
+    if from_milp and abs(model_value - utility) > 1e-6 * max(1.0, abs(utility)):
         log.warning(
             "MILP objective %.9g differs from the placement's utility %.9g", model_value, utility
         )
@@ -395,6 +414,32 @@ def milp_optimum(
     return ExactResult(chosen, utility, bound, proven, int(info.mip_node_count), "milp")
 
 
+#: How often the main thread looks up from a running HiGHS solve for Ctrl-C / SIGTERM.
+INTERRUPT_POLL_S = 0.1
+#: After asking HiGHS to stop, how long to wait for it before giving up on a clean stop.
+STOP_WAIT_S = 10.0
+
+
+def _run_interruptibly(highs: Any) -> None:
+    """``highs.run()`` in highspy's solver thread, so Ctrl-C / SIGTERM stop it promptly.
+
+    A plain ``run()`` holds the main thread inside C++ until HiGHS returns, so Python's
+    signal handlers (KeyboardInterrupt, beaconnav's SIGTERM handler) wait for the whole
+    solve. Here the main thread waits in short slices; a signal raised there asks HiGHS to
+    stop through its user-interrupt callback, waits for the solver thread to finish, and
+    re-raises, so the command unwinds (no output written) with exit status 130 / 143.
+    """
+    highs.HandleUserInterrupt = True
+    thread = highs.startSolve()
+    try:
+        while not highs.wait(INTERRUPT_POLL_S)[0]:
+            pass
+    except BaseException:
+        highs.cancelSolve()
+        thread.join(STOP_WAIT_S)
+        raise
+
+
 def _new_highs() -> Any:
     """A HiGHS instance, without the copyright banner it prints to stdout when created.
 
@@ -416,12 +461,12 @@ def _new_highs() -> Any:
 def _start_solution(
     cp: CompiledProblem,
     chosen: list[int],
-    cand: NDArray[np.int64],
+    cand: IntArray,
     col_of: dict[int, int],
-    samples: NDArray[np.int64],
+    samples: IntArray,
     n_cols: int,
     ns: int,
-) -> NDArray[np.float64] | None:
+) -> FloatArray | None:
     """A feasible MILP point for a placement (dominated poses mapped to their dominator)."""
     mapped: list[int] = []
     for c in chosen:
@@ -447,13 +492,18 @@ def _start_solution(
 
 
 def _fill_free_locations(cp: CompiledProblem, chosen: list[int], n: int) -> list[int]:
-    """Extra beacons (when fewer than n help) go to the lowest-index free mounting points."""
-    used = {int(cp.location[c]) for c in chosen}
+    """Extra beacons (when fewer than n help) go to the lowest-index free mounting points
+    that conflict with no chosen one."""
     result = list(chosen)
+    blocked = blocked_poses(cp.location, cp.conflict, result)
     for pose in range(cp.n_candidates):
         if len(result) >= n:
             break
-        if int(cp.location[pose]) not in used:
+        if not blocked[pose]:
             result.append(pose)
-            used.add(int(cp.location[pose]))
+            blocked |= cp.conflict[cp.location[pose]][cp.location]
+    if len(result) < n:
+        raise BeaconnavError(
+            f"cannot place {n} beacons: only {len(result)} mounting points are far enough apart"
+        )
     return result

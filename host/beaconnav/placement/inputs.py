@@ -6,7 +6,7 @@ import argparse
 import contextlib
 import math
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -21,22 +21,32 @@ from beaconnav.deployment import (
     DEFAULT_UTILITY,
     CoverageModel,
     Deployment,
+    check_beacons_on_map,
 )
 from beaconnav.errors import BeaconnavError, InputFileError
+from beaconnav.geometry import COVERAGE_SHAPES, shape_for
+from beaconnav.limits import MAX_ABS_COORDINATE_M, MAX_ORIENTATIONS, float_in, int_in
 from beaconnav.maps.floorplan import FloorPlan
 from beaconnav.maps.mapio import load_map
 from beaconnav.maps.paths import PathSpec, SampledPath, load_path, sample_path
-from beaconnav.placement.build import build_problem_from_parts
-from beaconnav.placement.candidates import Candidates, corner_candidates, load_candidates
-from beaconnav.placement.coverage import COVERAGE_SHAPES, shape_for
+from beaconnav.placement.build import build_problem
+from beaconnav.placement.candidates import (
+    Candidates,
+    CornerCounts,
+    Reach,
+    corner_candidates,
+    load_candidates,
+)
 from beaconnav.placement.problem import PlacementProblem
 
 
 def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("coverage model (defaults: SRF04, docs/placement.md)")
     group.add_argument("--coverage", choices=COVERAGE_SHAPES, default="triangle")
-    group.add_argument("--half-angle-deg", type=float, default=DEFAULT_HALF_ANGLE_DEG)
-    group.add_argument("--max-range-m", type=float, default=DEFAULT_MAX_RANGE_M)
+    group.add_argument(
+        "--half-angle-deg", type=float_in(0.0, 180.0, low_open=True), default=DEFAULT_HALF_ANGLE_DEG
+    )
+    group.add_argument("--max-range-m", type=_positive_metres, default=DEFAULT_MAX_RANGE_M)
     group.add_argument(
         "--utility",
         default=",".join(f"{DEFAULT_UTILITY[name]:g}" for name in CLASS_NAMES),
@@ -44,11 +54,21 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     )
     group.add_argument(
         "--sample-spacing-m",
-        type=float,
+        type=_positive_metres,
         default=None,
         help=f"path sample spacing (default: the path file's, else {DEFAULT_SAMPLE_SPACING_M})",
     )
-    group.add_argument("--orientations", type=int, default=DEFAULT_ORIENTATIONS)
+    group.add_argument(
+        "--orientations",
+        type=int_in(1, MAX_ORIENTATIONS),
+        default=DEFAULT_ORIENTATIONS,
+        help=f"beam headings tried per mounting point, 1..{MAX_ORIENTATIONS} "
+        f"(default {DEFAULT_ORIENTATIONS})",
+    )
+
+
+#: A length in metres: finite, > 0 and no bigger than any coordinate may be.
+_positive_metres = float_in(0.0, MAX_ABS_COORDINATE_M, low_open=True)
 
 
 def model_from_arguments(args: argparse.Namespace) -> CoverageModel:
@@ -66,8 +86,10 @@ def model_from_arguments(args: argparse.Namespace) -> CoverageModel:
     ):
         if not math.isfinite(value) or value <= 0:
             raise BeaconnavError(f"{name} must be a positive number, not {value}")
-    if args.orientations < 1:
-        raise BeaconnavError(f"--orientations must be at least 1, not {args.orientations}")
+    if not 1 <= args.orientations <= MAX_ORIENTATIONS:
+        raise BeaconnavError(
+            f"--orientations must be 1..{MAX_ORIENTATIONS}, not {args.orientations}"
+        )
     spacing = args.sample_spacing_m
     if spacing is not None and not (math.isfinite(spacing) and spacing > 0):
         raise BeaconnavError(f"--sample-spacing-m must be a positive number, not {spacing}")
@@ -108,10 +130,21 @@ def load_inputs(
     return Inputs(plan, spec, sampled, used, Path(map_file), Path(path_file))
 
 
-def candidates_for(inputs: Inputs, candidates_file: str | Path | None) -> Candidates:
+def candidates_for(
+    inputs: Inputs,
+    candidates_file: str | Path | None,
+    near_route: bool = False,
+    counts: CornerCounts | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> Candidates:
+    """The user's mounting points, or the map's real wall corners (``near_route``: only those
+    within the coverage shape's reach of a path sample; ``counts`` gets the numbers)."""
     if candidates_file is not None:
         return load_candidates(candidates_file, inputs.plan, inputs.model.orientations)
-    candidates = corner_candidates(inputs.plan, inputs.model.orientations)
+    reach = Reach(inputs.path.sample_xy, shape_for(inputs.model).reach_m) if near_route else None
+    candidates = corner_candidates(
+        inputs.plan, inputs.model.orientations, reach=reach, counts=counts, progress=progress
+    )
     if candidates.k == 0:
         raise InputFileError(
             inputs.map_file,
@@ -122,20 +155,12 @@ def candidates_for(inputs: Inputs, candidates_file: str | Path | None) -> Candid
 
 
 def problem_for(inputs: Inputs, candidates: Candidates) -> PlacementProblem:
-    return build_problem_from_parts(inputs.plan, inputs.path, inputs.model, candidates)
+    return build_problem(inputs.plan, inputs.path, inputs.model, candidates)
 
 
 def deployment_candidates(deployment: Deployment, plan: FloorPlan) -> Candidates:
     """One candidate per deployed beacon, each its own mounting point."""
-    where = deployment.source or "deployment"
-    x0, y0, x1, y1 = plan.bounds
-    for index, beacon in enumerate(deployment.beacons):
-        if not (x0 <= beacon.x <= x1 and y0 <= beacon.y <= y1):
-            raise InputFileError(
-                where,
-                f"beacon {beacon.id} (beacons[{index}]) at ({beacon.x:g}, {beacon.y:g}) is off "
-                f"the map {plan.name} (x {x0:g}..{x1:g}, y {y0:g}..{y1:g})",
-            )
+    check_beacons_on_map(deployment, plan.bounds, plan.name)
     n = len(deployment.beacons)
     return Candidates(
         xy=np.array([[b.x, b.y] for b in deployment.beacons], dtype=np.float64).reshape(n, 2),

@@ -6,7 +6,11 @@ and the search / exact solvers in :mod:`beaconnav.placement.search` and
 ``covers[i, j]`` (candidate pose ``i`` is heard at path sample ``j``: inside its coverage shape
 and in line of sight) plus positions for the well-seen (convex hull) test.
 
-Classes per path sample, for a chosen set of poses (paper, section IV-C/D):
+A data-only leaf: it imports nothing else from ``beaconnav.placement`` (problems are built by
+:func:`beaconnav.placement.build.build_problem`).
+
+Classes per path sample (:class:`beaconnav.deployment.CoverageClass`), for a chosen set of
+poses (paper, section IV-C/D):
 
 ====  ============  ===============================================================
  id   name          condition
@@ -34,27 +38,16 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-if TYPE_CHECKING:
-    from beaconnav.deployment import CoverageModel
-    from beaconnav.maps.floorplan import FloorPlan
-    from beaconnav.maps.paths import PathSpec, SampledPath
-    from beaconnav.placement.candidates import Candidates
+from beaconnav._types import BoolArray, FloatArray, IntArray
+from beaconnav.deployment import CLASS_NAMES, CoverageClass
 
-#: Class ids, in the order of ``PlacementProblem.utility``.
-CLASS_0, CLASS_1, CLASS_2, CLASS_WELL_HEARD, CLASS_WELL_SEEN = 0, 1, 2, 3, 4
-#: Names of the classes as they appear in files and JSON (``deployment.CLASS_NAMES``).
-CLASS_NAMES: tuple[str, ...] = ("0", "1", "2", "well_heard", "well_seen")
 #: Two directions count as collinear when |sin(angle between them)| is below this.
 HULL_SIN_TOLERANCE = 1e-9
-
-FloatArray = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
-IntArray = npt.NDArray[np.int64]
 
 
 def _frozen(array: Any, dtype: Any, name: str, ndim: int) -> Any:
@@ -116,7 +109,10 @@ class PlacementProblem:
             (self.candidate_location.shape == (k,), "candidate_location must be (k,)"),
             (self.sample_xy.shape == (s, 2), "sample_xy must be (s, 2)"),
             (self.sample_weight.shape == (s,), "sample_weight must be (s,)"),
-            (self.utility.shape == (5,), "utility must have 5 entries"),
+            (
+                self.utility.shape == (len(CoverageClass),),
+                f"utility must have {len(CoverageClass)} entries",
+            ),
             (
                 self.sample_length_m is None or self.sample_length_m.shape == (s,),
                 "sample_length_m must be (s,)",
@@ -166,13 +162,13 @@ class PlacementProblem:
         index = self.check_chosen(chosen)
         covering = self.covers[index]  # (n, s)
         counts = covering.sum(axis=0)
-        result = np.minimum(counts, CLASS_WELL_HEARD).astype(np.int64)
+        result = np.minimum(counts, CoverageClass.WELL_HEARD).astype(np.int64)
         crowded = np.flatnonzero(counts >= 3)
         if crowded.size:
             inside = in_closed_hull(
                 self.sample_xy[crowded], self.candidate_xy[index], covering[:, crowded].T
             )
-            result[crowded[inside]] = CLASS_WELL_SEEN
+            result[crowded[inside]] = CoverageClass.WELL_SEEN
         return np.asarray(result, dtype=np.int64)
 
     def evaluate(self, chosen: Sequence[int] | npt.ArrayLike) -> float:
@@ -214,65 +210,7 @@ def class_fractions(
     lengths = problem.sample_length_m
     share = lengths if lengths is not None else problem.sample_weight
     total = float(np.sum(share))
-    per_class = np.bincount(problem.classes(chosen), weights=share, minlength=5)
+    per_class = np.bincount(problem.classes(chosen), weights=share, minlength=len(CoverageClass))
     if total <= 0:
         return {name: 0.0 for name in CLASS_NAMES}
     return {name: float(per_class[i] / total) for i, name in enumerate(CLASS_NAMES)}
-
-
-def build_problem(
-    floor_plan: FloorPlan,
-    path: PathSpec | SampledPath,
-    model: CoverageModel | None = None,
-    candidates: Candidates | None = None,
-) -> PlacementProblem:
-    """Candidates x samples coverage (shape + line of sight) for a map and a path.
-
-    ``path`` may be a :class:`~beaconnav.maps.paths.PathSpec` (waypoints; routed and sampled
-    here, every ``path.sample_spacing_m`` or else ``model.sample_spacing_m``) or an already
-    sampled path. ``model`` defaults to the SRF04 triangle (``deployment.CoverageModel()``).
-    ``candidates`` defaults to the map's wall corners x ``model.orientations`` headings with
-    wall-facing headings discarded (paper, section V). Raises BeaconnavError if there are no
-    candidates.
-    """
-    from beaconnav.placement.build import build_problem_from_parts
-
-    return build_problem_from_parts(floor_plan, path, model, candidates)
-
-
-def random_problem(
-    seed: int, k: int, s: int, poses_per_location: int = 4, size_m: float = 10.0
-) -> PlacementProblem:
-    """A small synthetic problem for tests: no walls, triangle coverage, random geometry.
-
-    ``k`` poses on ``ceil(k / poses_per_location)`` mounting points scattered over a square of
-    side ``size_m``; ``s`` samples along a random-walk path. Coverage is the triangle model
-    (half-angle 60 degrees, range 0.6 * size_m) so that hulls and overlaps are plentiful.
-    Deterministic in ``seed``.
-    """
-    from beaconnav.placement.coverage import TriangleCoverage
-
-    rng = np.random.default_rng(seed)
-    n_locations = -(-k // poses_per_location)
-    location_xy = rng.uniform(0.0, size_m, size=(n_locations, 2))
-    candidate_location = np.arange(k, dtype=np.int64) // poses_per_location
-    candidate_xy = location_xy[candidate_location]
-    candidate_theta_deg = rng.choice(np.arange(16) * 22.5, size=k)
-    steps = rng.normal(0.0, size_m / 30.0, size=(s, 2))
-    sample_xy = np.clip(size_m / 2 + np.cumsum(steps, axis=0), 0.0, size_m)
-    shape = TriangleCoverage(half_angle_deg=60.0, max_range_m=0.6 * size_m)
-    covers = np.stack(
-        [shape.covers(candidate_xy[i], candidate_theta_deg[i], sample_xy) for i in range(k)]
-    ).reshape(k, s)
-    sample_length_m = np.full(s, 0.1)
-    sample_weight = sample_length_m * rng.choice([1.0, 1.0, 1.0, 2.0], size=s)
-    return PlacementProblem(
-        candidate_xy=candidate_xy,
-        candidate_theta_deg=candidate_theta_deg,
-        covers=covers,
-        sample_xy=sample_xy,
-        sample_weight=sample_weight,
-        utility=np.array([0.0, 1.0, 2.0, 3.0, 5.0]),
-        candidate_location=candidate_location,
-        sample_length_m=sample_length_m,
-    )

@@ -1,12 +1,16 @@
-"""The beaconnav wire protocol (generated tables + codecs). See protocol/README.md."""
+"""The beaconnav wire protocol (generated tables + codecs). See protocol/README.md.
+
+Timing and physics constants (generated too) are in :mod:`beaconnav.protocol.constants`; the
+speed of sound from them in :mod:`beaconnav.protocol.sound`.
+"""
 
 from beaconnav.protocol._spec import (
     CAN_DEFAULT_BASE_ID,
     FINGERPRINT,
     MESSAGES,
     PROTOCOL_VERSION,
-    TIMING_US,
     AckResult,
+    LogLevel,
     RangeFlags,
     StatusFlags,
     TimeoutReason,
@@ -18,6 +22,7 @@ from beaconnav.protocol.codec import (
     Frame,
     FrameError,
     StreamDecoder,
+    as_received,
     crc16_ccitt_false,
     decode_frame,
     decode_payload,
@@ -32,15 +37,16 @@ __all__ = [
     "MAX_ENCODED_LEN",
     "MESSAGES",
     "PROTOCOL_VERSION",
-    "TIMING_US",
     "AckResult",
     "EncodeError",
     "Frame",
     "FrameError",
+    "LogLevel",
     "RangeFlags",
     "StatusFlags",
     "StreamDecoder",
     "TimeoutReason",
+    "as_received",
     "crc16_ccitt_false",
     "decode_frame",
     "decode_payload",

@@ -9,20 +9,11 @@ import enum
 
 from beaconnav.protocol.defs import CanDef, CanPartDef, FieldDef, MessageDef
 
-FINGERPRINT = 0x9CAE9B85
+FINGERPRINT = 0x22D5D768
 PROTOCOL_VERSION = 1
 HOST_LINK_MAX_PAYLOAD = 64
 RADIO_MAX_PAYLOAD = 32
 CAN_DEFAULT_BASE_ID = 0x180
-
-TIMING_US: dict[str, int] = {
-    'beacon_burst_latency_us': 800,
-    'trigger_pulse_us': 10,
-    'max_range_mm': 6000,
-    'capture_margin_us': 1000,
-    'guard_us': 10000,
-    'slot_us': 31000,
-}
 
 MESSAGES: dict[str, MessageDef] = {
     'PING': MessageDef(
@@ -166,6 +157,23 @@ MESSAGES: dict[str, MessageDef] = {
             FieldDef('latency_trim_us', 'i16'),
         ),
     ),
+    'CALIBRATION': MessageDef(
+        name='CALIBRATION',
+        transport='host_link',
+        type_id=0x12,
+        direction='host_to_robot',
+        fields=(
+            FieldDef('token', 'u16'),
+            FieldDef('offset_us', 'i32', frac_bits=4),
+            FieldDef('scale', 'u32', frac_bits=16),
+            FieldDef('min_range_mm', 'u16'),
+            FieldDef('max_range_mm', 'u16'),
+            FieldDef('max_jitter_mm', 'u16'),
+            FieldDef('max_speed_mm_per_s', 'u16'),
+            FieldDef('median_window', 'u8'),
+            FieldDef('bandgap_mV', 'u16'),
+        ),
+    ),
 }
 
 CAN: dict[str, CanDef] = {
@@ -205,3 +213,10 @@ class AckResult(enum.IntEnum):
     BAD_LENGTH = 1
     BAD_VALUE = 2
     UNSUPPORTED = 3
+
+
+class LogLevel(enum.IntEnum):
+    DEBUG = 0
+    INFO = 1
+    WARNING = 2
+    ERROR = 3

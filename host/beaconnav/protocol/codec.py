@@ -67,22 +67,17 @@ class _Layout:
         self.fixed_len = 1 + self.struct.size
         self.max_len = self.fixed_len + (self.tail.max_len if self.tail else 0)
 
-    def pack(self, values: Mapping[str, Any]) -> bytes:
+    def pack_check(self, values: Mapping[str, Any]) -> None:
+        """The checks ``pack`` makes besides value ranges: field names, counts, the text."""
         expected = set(self.message.field_names)
         given = set(values)
         if given != expected:
             missing = sorted(expected - given)
             extra = sorted(given - expected)
             raise EncodeError(f"{self.message.name}: missing fields {missing}, unknown {extra}")
-        flat: list[int] = []
         for f in self.fixed_fields:
-            raw = values[f.name]
-            items = list(raw) if f.count != 1 else [raw]
-            if len(items) != f.count:
+            if f.count != 1 and len(list(values[f.name])) != f.count:
                 raise EncodeError(f"{self.message.name}.{f.name}: needs {f.count} values")
-            for item in items:
-                flat.append(_to_wire_int(self.message.name, f, item))
-        payload = bytes([self.message.type_id]) + self.struct.pack(*flat)
         if self.tail is not None:
             text = values[self.tail.name]
             if not isinstance(text, str):
@@ -93,8 +88,35 @@ class _Layout:
                     f"{self.message.name}.{self.tail.name}: {len(encoded)} bytes > "
                     f"{self.tail.max_len}"
                 )
-            payload += encoded
+
+    def pack(self, values: Mapping[str, Any]) -> bytes:
+        self.pack_check(values)
+        flat: list[int] = []
+        for f in self.fixed_fields:
+            raw = values[f.name]
+            items = list(raw) if f.count != 1 else [raw]
+            for item in items:
+                flat.append(_to_wire_int(self.message.name, f, item))
+        payload = bytes([self.message.type_id]) + self.struct.pack(*flat)
+        if self.tail is not None:
+            payload += values[self.tail.name].encode("utf-8")
         return payload
+
+    def as_received(self, values: Mapping[str, Any]) -> dict[str, Any]:
+        """``unpack(pack(values))`` field by field, without the bytes (see :func:`as_received`)."""
+        self.pack_check(values)
+        fields: dict[str, Any] = {}
+        for f in self.message.fields:
+            raw = values[f.name]
+            if f.is_str:
+                fields[f.name] = raw
+            elif f.count != 1:
+                fields[f.name] = [
+                    _from_wire_int(f, _to_wire_int(self.message.name, f, item)) for item in raw
+                ]
+            else:
+                fields[f.name] = _from_wire_int(f, _to_wire_int(self.message.name, f, raw))
+        return fields
 
     def unpack(self, payload: bytes) -> dict[str, Any]:
         if not self.fixed_len <= len(payload) <= self.max_len:
@@ -169,6 +191,16 @@ def layout_for(type_name: str, transport: str) -> _Layout:
 def encode_payload(type_name: str, fields: Mapping[str, Any]) -> bytes:
     """Type byte + packed fields, without CRC or COBS."""
     return layout_for(type_name, "host_link").pack(fields)
+
+
+def as_received(type_name: str, fields: Mapping[str, Any]) -> Frame:
+    """The frame a decoder returns for ``encode_frame(type_name, fields)``, without the bytes.
+
+    Fixed-point fields come back rounded to their wire step and every value is range-checked
+    as ``encode_frame`` would; nothing is packed. The simulated world builds its event output
+    from these frames, so its events are exactly what a replay of its byte output yields.
+    """
+    return Frame(type_name, layout_for(type_name, "host_link").as_received(fields))
 
 
 def frame_payload(payload: bytes) -> bytes:

@@ -52,3 +52,13 @@ class CanDef:
     message: str
     key: tuple[str, ...]
     parts: tuple[CanPartDef, ...]
+
+
+@dataclass(frozen=True)
+class PastFingerprint:
+    """A protocol fingerprint boards have sent (protocol/history.json), as this host sees it."""
+
+    fingerprint: int
+    protocol_version: int
+    first_commit: str | None  # the commit whose generated code first carried it, if known
+    unreadable_because: str | None  # None: this host reads every frame such a board sends

@@ -11,13 +11,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
-FloatArray = npt.NDArray[np.float64]
-
-
-def wrap_angle(angle_rad: npt.ArrayLike) -> FloatArray:
-    return np.asarray((np.asarray(angle_rad) + np.pi) % (2.0 * np.pi) - np.pi, dtype=np.float64)
+from beaconnav._types import FloatArray
+from beaconnav.geometry import wrap_angle
 
 
 @dataclass(frozen=True)

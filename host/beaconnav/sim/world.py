@@ -9,21 +9,44 @@ a map the robot drives straight from waypoint to waypoint.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import shapely
 
+from beaconnav._types import FloatArray
 from beaconnav.maps.floorplan import FloorPlan
 from beaconnav.maps.mapio import load_map
 from beaconnav.maps.paths import PathSpec, load_path, route_path
-from beaconnav.sim.simulator import FloatArray, World
 
 #: Simplification tolerance in grid cells: the simplified route stays within half a cell of
 #: the grid route (cell centres, which keep the path file's clearance from walls).
 SIMPLIFY_CELLS = 0.5
 #: Route points this many cells from a leg's waypoints are dropped (see ``simplify_route``).
 STUB_CELLS = 2.0
+
+
+@dataclass(frozen=True)
+class World:
+    """The route (polyline through the waypoints), where each waypoint is on it, and walls."""
+
+    polyline_xy: FloatArray
+    waypoint_vertex: tuple[int, ...]
+    walls: FloatArray = field(default_factory=lambda: np.zeros((0, 4)))
+
+    @classmethod
+    def through(
+        cls, waypoints: Sequence[tuple[float, float]], walls: FloatArray | None = None
+    ) -> World:
+        """Straight from waypoint to waypoint (no routing), optionally among ``walls``."""
+        points = np.asarray(waypoints, dtype=np.float64).reshape(-1, 2)
+        return cls(
+            polyline_xy=points,
+            waypoint_vertex=tuple(range(len(points))),
+            walls=np.zeros((0, 4)) if walls is None else np.asarray(walls, dtype=np.float64),
+        )
 
 
 def _waypoint_vertices(route: FloatArray, spec: PathSpec) -> list[int]:
@@ -73,8 +96,7 @@ def world_from_plan(plan: FloorPlan, spec: PathSpec) -> World:
 
 
 def world_without_map(spec: PathSpec) -> World:
-    points = np.array([[p.x, p.y] for p in spec.waypoints], dtype=np.float64)
-    return World(polyline_xy=points, waypoint_vertex=tuple(range(len(points))))
+    return World.through([(p.x, p.y) for p in spec.waypoints])
 
 
 def load_world(path_file: str | Path, map_file: str | Path | None = None) -> World:

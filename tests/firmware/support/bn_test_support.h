@@ -7,14 +7,18 @@
 #include <cstdint>
 #include <vector>
 
+#include "bn_constants.h"
 #include "bn_frame.h"
 
 namespace bn {
 namespace test {
 
-// c(T) = 331.3 m/s * sqrt(1 + T / 273.15 C), in mm/us, in double precision.
+// c(T) = c0 * sqrt(1 + T / T0) with the spec's constants (bn_constants.h), in mm/us, in double
+// precision: the reference the integer Q32 arithmetic is checked against.
 inline double reference_mm_per_us(double temperature_C) {
-  return 331.3 * std::sqrt(1.0 + temperature_C / 273.15) / 1000.0;
+  const double speed_0c_mm_per_us = static_cast<double>(BN_SOUND_SPEED_0C_MM_PER_S) / 1e6;
+  const double zero_celsius_C = static_cast<double>(BN_SOUND_ZERO_CELSIUS_cC) / 100.0;
+  return speed_0c_mm_per_us * std::sqrt(1.0 + temperature_C / zero_celsius_C);
 }
 
 // Splits a byte stream into decoded payloads (type byte first, CRC stripped).

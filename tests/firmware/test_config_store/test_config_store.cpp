@@ -13,8 +13,8 @@ namespace bn {
 namespace {
 
 const uint16_t kBase = 32;
-// Record layout (docs/firmware-modules.md): 5 header bytes, 35 payload bytes, CRC-16 LE.
-const size_t kRecordBytes = 42;
+// Record layout (docs/firmware-modules.md): 5 header bytes, 37 payload bytes, CRC-16 LE.
+const size_t kRecordBytes = 44;
 const size_t kScaleOffset = 5 + 7;
 
 StoredConfig sample_config() {
@@ -34,6 +34,7 @@ StoredConfig sample_config() {
   config.schedule.max_range_mm = 7000;
   config.schedule.guard_us = 12000;
   config.schedule.robot_id = 3;
+  config.bandgap_mV = 1063;
   return config;
 }
 
@@ -54,6 +55,7 @@ void expect_same(const StoredConfig& a, const StoredConfig& b) {
   EXPECT_EQ(a.schedule.max_range_mm, b.schedule.max_range_mm);
   EXPECT_EQ(a.schedule.guard_us, b.schedule.guard_us);
   EXPECT_EQ(a.schedule.robot_id, b.schedule.robot_id);
+  EXPECT_EQ(a.bandgap_mV, b.bandgap_mV);
 }
 
 class ConfigStoreTest : public ::testing::Test {
@@ -175,11 +177,16 @@ TEST_F(ConfigStoreTest, RecordOfAnotherLayoutVersionGivesTheDefaults) {
 
 TEST_F(ConfigStoreTest, InvalidConfigIsNotSaved) {
   StoredConfig config = sample_config();
-  config.latency_trim_us = 201;
+  config.latency_trim_us = 501;
   EXPECT_FALSE(store.save(config));
   config = sample_config();
   for (uint8_t i = 0; i < kMaxScheduledBeacons; ++i) config.schedule.beacon_ids[i] = 0;
   EXPECT_FALSE(store.save(config));
+  for (uint16_t bandgap_mV : {uint16_t{999}, uint16_t{1201}}) {
+    config = sample_config();
+    config.bandgap_mV = bandgap_mV;  // outside the ATmega's 1.0..1.2 V bandgap spread
+    EXPECT_FALSE(store.save(config)) << bandgap_mV;
+  }
   EXPECT_EQ(eeprom.writes, 0);
 }
 

@@ -30,6 +30,26 @@ std::vector<uint8_t> beacon_config_frame(const bn_beacon_config_t& config) {
   return frame(payload, len);
 }
 
+std::vector<uint8_t> calibration_frame(const bn_calibration_t& calibration) {
+  uint8_t payload[BN_CALIBRATION_PAYLOAD_LEN];
+  const size_t len = bn_calibration_pack(&calibration, payload, sizeof payload);
+  return frame(payload, len);
+}
+
+bn_calibration_t valid_calibration() {
+  bn_calibration_t calibration{};
+  calibration.token = 0x4321;
+  calibration.offset_us_q4 = -37 * 16;
+  calibration.scale_q16 = 65536 + 300;
+  calibration.min_range_mm = 100;
+  calibration.max_range_mm = 6000;
+  calibration.max_jitter_mm = 150;
+  calibration.max_speed_mm_per_s = 2000;
+  calibration.median_window = 3;
+  calibration.bandgap_mV = 1087;
+  return calibration;
+}
+
 bn_config_t valid_config() {
   bn_config_t config{};
   config.token = 0x1234;
@@ -95,7 +115,7 @@ TEST_F(HostLinkTest, TimeoutOdometryAckAndLogGoOutAsTheirTypes) {
   link.emit_range_timeout(bn_range_timeout_t{100, 2, 9, BN_TIMEOUT_REASON_NO_BURST});
   ASSERT_TRUE(link.send_odometry(bn_odometry_t{200, -12, 34, -5}));
   ASSERT_TRUE(link.send_ack(77, BN_ACK_RESULT_OK, kAckNoField));
-  ASSERT_TRUE(link.send_log(2, "burst late"));
+  ASSERT_TRUE(link.send_log(BN_LOG_LEVEL_WARNING, BN_FLASH_TEXT("burst late")));
   const auto payloads = sent();
   ASSERT_EQ(payloads.size(), 4u);
   EXPECT_EQ(payloads[0][0], BN_TYPE_RANGE_TIMEOUT);
@@ -107,12 +127,35 @@ TEST_F(HostLinkTest, TimeoutOdometryAckAndLogGoOutAsTheirTypes) {
   bn_log_t log{};
   ASSERT_TRUE(bn_log_unpack(payloads[3].data(), payloads[3].size(), &log));
   EXPECT_STREQ(log.text, "burst late");
-  EXPECT_EQ(log.level, 2);
+  EXPECT_EQ(log.level, BN_LOG_LEVEL_WARNING);
+}
+
+TEST_F(HostLinkTest, LogNumbersFollowTheTextInDecimal) {
+  const uint16_t values[] = {4987, 1100, 0, 65535};
+  ASSERT_TRUE(
+      link.send_log_numbers(BN_LOG_LEVEL_INFO, BN_FLASH_TEXT("AVCC, bandgap (mV):"), values, 4));
+  const auto payloads = sent();
+  ASSERT_EQ(payloads.size(), 1u);
+  bn_log_t log{};
+  ASSERT_TRUE(bn_log_unpack(payloads[0].data(), payloads[0].size(), &log));
+  EXPECT_STREQ(log.text, "AVCC, bandgap (mV): 4987 1100 0 65535");
+}
+
+TEST_F(HostLinkTest, ALogNumberThatDoesNotFitWholeIsLeftOut) {
+  // 44 bytes of text leave room for " 12" (3 bytes) but not for " 1234" after it.
+  const std::string text(44, 'x');
+  const uint16_t values[] = {12, 1234};
+  ASSERT_TRUE(link.send_log_numbers(BN_LOG_LEVEL_INFO,
+                                    bn::flash_text_from_host_string(text.c_str()), values, 2));
+  bn_log_t log{};
+  const auto payloads = sent();
+  ASSERT_TRUE(bn_log_unpack(payloads[0].data(), payloads[0].size(), &log));
+  EXPECT_EQ(std::string(log.text), text + " 12");
 }
 
 TEST_F(HostLinkTest, LongLogTextIsCutAtFortyEightBytes) {
   const char* text = "0123456789012345678901234567890123456789012345678901234567890123";
-  ASSERT_TRUE(link.send_log(1, text));
+  ASSERT_TRUE(link.send_log(BN_LOG_LEVEL_INFO, bn::flash_text_from_host_string(text)));
   const auto payloads = sent();
   ASSERT_EQ(payloads.size(), 1u);
   EXPECT_EQ(payloads[0].size(), 2u + 48u);
@@ -123,7 +166,7 @@ TEST_F(HostLinkTest, LongLogTextIsCutBeforeATwoByteCharacterThatWouldBeSplit) {
   std::string text = "a";
   for (int i = 0; i < 30; ++i) text += "\xC3\xA9";
   // Test
-  ASSERT_TRUE(link.send_log(1, text.c_str()));
+  ASSERT_TRUE(link.send_log(BN_LOG_LEVEL_INFO, bn::flash_text_from_host_string(text.c_str())));
   // Assert: "a" and the 23 whole "é" that fit, 47 bytes; nothing of the 24th.
   const auto payloads = sent();
   ASSERT_EQ(payloads.size(), 1u);
@@ -136,8 +179,9 @@ TEST_F(HostLinkTest, LogTextOfWholeThreeByteCharactersFillingFortyEightBytesIsKe
   // 16 x "€" (E2 82 AC) is exactly 48 bytes; one more ASCII byte before it pushes the last out.
   std::string text;
   for (int i = 0; i < 16; ++i) text += "\xE2\x82\xAC";
-  ASSERT_TRUE(link.send_log(1, text.c_str()));
-  ASSERT_TRUE(link.send_log(1, ("a" + text).c_str()));
+  ASSERT_TRUE(link.send_log(BN_LOG_LEVEL_INFO, bn::flash_text_from_host_string(text.c_str())));
+  ASSERT_TRUE(
+      link.send_log(BN_LOG_LEVEL_INFO, bn::flash_text_from_host_string(("a" + text).c_str())));
   const auto payloads = sent();
   ASSERT_EQ(payloads.size(), 2u);
   EXPECT_EQ(std::string(payloads[0].begin() + 2, payloads[0].end()), text);
@@ -183,6 +227,45 @@ TEST_F(HostLinkTest, ValidConfigIsHandedOnAndAckedOkOnlyOnceTheBoardHasAppliedIt
   EXPECT_EQ(ack.field_index, kAckNoField);
   EXPECT_EQ(link.config().slot_us, 35000);
   EXPECT_EQ(link.counters().rejected_requests, 0);
+}
+
+TEST_F(HostLinkTest, ValidCalibrationIsHandedOnAndAckedWithItsTokenOnceApplied) {
+  serial.queue(calibration_frame(valid_calibration()));
+  ASSERT_EQ(link.poll(), HostLink::kCalibration);
+  EXPECT_EQ(link.requested_calibration().offset_us_q4, -37 * 16);
+  EXPECT_EQ(link.requested_calibration().bandgap_mV, 1087);
+  EXPECT_TRUE(serial.written.empty());  // no ACK before the board has stored it
+  ASSERT_TRUE(link.ack_request(BN_ACK_RESULT_OK));
+  const bn_ack_t ack = only_ack();
+  EXPECT_EQ(ack.token, 0x4321);
+  EXPECT_EQ(ack.result, BN_ACK_RESULT_OK);
+}
+
+TEST_F(HostLinkTest, CalibrationWithAnyBadFieldIsRefusedNamingThatField) {
+  struct Case {
+    void (*spoil)(bn_calibration_t*);
+    uint8_t field;
+  };
+  const Case cases[] = {
+      {[](bn_calibration_t* c) { c->offset_us_q4 = kMaxOffsetUsQ4 + 1; }, kCalibrationFieldOffset},
+      {[](bn_calibration_t* c) { c->scale_q16 = kMinScaleQ16 - 1; }, kCalibrationFieldScale},
+      {[](bn_calibration_t* c) { c->scale_q16 = kMaxScaleQ16 + 1; }, kCalibrationFieldScale},
+      {[](bn_calibration_t* c) { c->min_range_mm = c->max_range_mm; }, kCalibrationFieldMinRange},
+      {[](bn_calibration_t* c) { c->median_window = 4; }, kCalibrationFieldMedianWindow},
+      {[](bn_calibration_t* c) { c->median_window = 0; }, kCalibrationFieldMedianWindow},
+      {[](bn_calibration_t* c) { c->bandgap_mV = 1201; }, kCalibrationFieldBandgap},
+  };
+  for (const Case& bad : cases) {
+    serial.written.clear();
+    bn_calibration_t calibration = valid_calibration();
+    bad.spoil(&calibration);
+    serial.queue(calibration_frame(calibration));
+    // Test: refused at once, never handed on.
+    EXPECT_EQ(link.poll(), HostLink::kNoEvent);
+    const bn_ack_t ack = only_ack();
+    EXPECT_EQ(ack.result, BN_ACK_RESULT_BAD_VALUE) << int(bad.field);
+    EXPECT_EQ(ack.field_index, bad.field);
+  }
 }
 
 TEST_F(HostLinkTest, ValidConfigTheBoardRefusesIsAckedBadValueAndTheOldConfigIsKept) {
@@ -408,10 +491,20 @@ TEST_F(BeaconHostLinkTest, BeaconConfigTheBoardCouldNotSaveIsAckedBadValueAndNot
   EXPECT_EQ(link.counters().rejected_requests, 1);
 }
 
+TEST_F(BeaconHostLinkTest, CalibrationOnABeaconIsAnsweredUnsupported) {
+  serial.queue(calibration_frame(valid_calibration()));
+  EXPECT_EQ(link.poll(), HostLink::kNoEvent);
+  const auto payloads = decode_payloads(serial.written);
+  ASSERT_EQ(payloads.size(), 1u);
+  bn_ack_t ack{};
+  ASSERT_TRUE(bn_ack_unpack(payloads[0].data(), payloads[0].size(), &ack));
+  EXPECT_EQ(ack.result, BN_ACK_RESULT_UNSUPPORTED);
+}
+
 TEST_F(BeaconHostLinkTest, BeaconConfigWithABadIdOrTrimNamesTheField) {
   serial.queue(beacon_config_frame(bn_beacon_config_t{1, 255, 0}));
   EXPECT_EQ(link.poll(), HostLink::kNoEvent);
-  serial.queue(beacon_config_frame(bn_beacon_config_t{2, 5, 201}));
+  serial.queue(beacon_config_frame(bn_beacon_config_t{2, 5, 501}));
   EXPECT_EQ(link.poll(), HostLink::kNoEvent);
   const auto payloads = decode_payloads(serial.written);
   ASSERT_EQ(payloads.size(), 2u);
@@ -458,7 +551,7 @@ TEST_F(CanHostLinkTest, TimeoutOdometryAndStatusGoToCanButLogsAndAcksDoNot) {
   link.emit_range_timeout(bn_range_timeout_t{1, 2, 3, 0});
   link.send_odometry(bn_odometry_t{1, 2, 3, 4});
   link.send_status(bn_status_t{});
-  link.send_log(1, "hello");
+  link.send_log(BN_LOG_LEVEL_INFO, BN_FLASH_TEXT("hello"));
   link.send_ack(1, 0, 255);
   EXPECT_EQ(can.frames.size(), static_cast<size_t>(BN_CAN_RANGE_TIMEOUT_PARTS +
                                                    BN_CAN_ODOMETRY_PARTS + BN_CAN_STATUS_PARTS));
@@ -533,8 +626,8 @@ TEST_F(RobotLinkTest, ConfigFromTheHostChangesWhatTheRobotPingsAndRangesComeBack
   config.beacon_ids[0] = 6;
   config.beacon_ids[1] = 2;
   serial.queue(config_frame(config));
-  // Test
-  run_for_us(4 * 35000);
+  // Test: the 35 ms slot runs at the SRF04's 50 ms trigger interval.
+  run_for_us(4 * static_cast<uint32_t>(BN_TIMING_RECEIVER_TRIGGER_INTERVAL_US) - 1000);
   // Assert
   ASSERT_EQ(pinged.size(), 4u);
   EXPECT_EQ(pinged[0], 6);
@@ -560,7 +653,7 @@ TEST_F(RobotLinkTest, RejectedConfigLeavesTheRobotPingingTheOldSchedule) {
   bn_config_t config = valid_config();
   config.beacon_ids[0] = 255;
   serial.queue(config_frame(config));
-  run_for_us(3 * 31000);
+  run_for_us(3 * static_cast<uint32_t>(BN_TIMING_DEFAULT_SLOT_US));
   ASSERT_GE(pinged.size(), 3u);
   EXPECT_EQ(pinged[0], 1);  // the default schedule 1..8
   EXPECT_EQ(pinged[1], 2);

@@ -232,6 +232,33 @@ inline nlohmann::json to_json_fields(const bn_beacon_config_t& msg) {
   return j;
 }
 
+inline void from_json_fields(const nlohmann::json& j, bn_calibration_t* msg) {
+  std::memset(msg, 0, sizeof(*msg));
+  msg->token = json_int<uint16_t>(j.at("token"));
+  msg->offset_us_q4 = static_cast<int32_t>(std::llround(j.at("offset_us").get<double>() * 16.0));
+  msg->scale_q16 = static_cast<uint32_t>(std::llround(j.at("scale").get<double>() * 65536.0));
+  msg->min_range_mm = json_int<uint16_t>(j.at("min_range_mm"));
+  msg->max_range_mm = json_int<uint16_t>(j.at("max_range_mm"));
+  msg->max_jitter_mm = json_int<uint16_t>(j.at("max_jitter_mm"));
+  msg->max_speed_mm_per_s = json_int<uint16_t>(j.at("max_speed_mm_per_s"));
+  msg->median_window = json_int<uint8_t>(j.at("median_window"));
+  msg->bandgap_mV = json_int<uint16_t>(j.at("bandgap_mV"));
+}
+
+inline nlohmann::json to_json_fields(const bn_calibration_t& msg) {
+  nlohmann::json j;
+  j["token"] = static_cast<long long>(msg.token);
+  j["offset_us"] = static_cast<double>(msg.offset_us_q4) / 16.0;
+  j["scale"] = static_cast<double>(msg.scale_q16) / 65536.0;
+  j["min_range_mm"] = static_cast<long long>(msg.min_range_mm);
+  j["max_range_mm"] = static_cast<long long>(msg.max_range_mm);
+  j["max_jitter_mm"] = static_cast<long long>(msg.max_jitter_mm);
+  j["max_speed_mm_per_s"] = static_cast<long long>(msg.max_speed_mm_per_s);
+  j["median_window"] = static_cast<long long>(msg.median_window);
+  j["bandgap_mV"] = static_cast<long long>(msg.bandgap_mV);
+  return j;
+}
+
 // Encodes fields of message `type` into `payload`; false for an unknown type.
 inline bool encode_payload(const std::string& type, const nlohmann::json& fields,
                            std::vector<uint8_t>* payload) {
@@ -311,6 +338,13 @@ inline bool encode_payload(const std::string& type, const nlohmann::json& fields
     bn_beacon_config_t msg;
     from_json_fields(fields, &msg);
     len = bn_beacon_config_pack(&msg, buffer, sizeof(buffer));
+    payload->assign(buffer, buffer + len);
+    return len > 0;
+  }
+  if (type == "CALIBRATION") {
+    bn_calibration_t msg;
+    from_json_fields(fields, &msg);
+    len = bn_calibration_pack(&msg, buffer, sizeof(buffer));
     payload->assign(buffer, buffer + len);
     return len > 0;
   }
@@ -395,6 +429,13 @@ inline bool decode_payload(const std::string& transport, const std::vector<uint8
     bn_beacon_config_t msg;
     if (!bn_beacon_config_unpack(payload.data(), payload.size(), &msg)) return false;
     *type = "BEACON_CONFIG";
+    *fields = to_json_fields(msg);
+    return true;
+  }
+  if (transport == "host_link" && payload[0] == BN_TYPE_CALIBRATION) {
+    bn_calibration_t msg;
+    if (!bn_calibration_unpack(payload.data(), payload.size(), &msg)) return false;
+    *type = "CALIBRATION";
     *fields = to_json_fields(msg);
     return true;
   }

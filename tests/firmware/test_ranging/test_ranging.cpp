@@ -92,6 +92,21 @@ TEST(Ranging, TravelTimeIsNeverShorterThanTheTrueTime) {
   }
 }
 
+TEST(Ranging, SpeedOfSoundFromTheSpecIsTheTextbookValueAtTwentyDegrees) {
+  // Independent reference: 343.2 m/s for dry air at 20 C (e.g. Kaye & Laby), not the spec's c0.
+  EXPECT_NEAR(speed_of_sound_mm_per_s(2000), 343200.0, 300.0);
+}
+
+TEST(Ranging, CompileTimeSpeedOfSoundEqualsTheRunTimeOne) {
+  // Fixture: a temperature the compiler cannot fold.
+  volatile int16_t temperature_cC = static_cast<int16_t>(BN_SOUND_DESIGN_TEMPERATURE_cC);
+  // Test
+  const uint32_t run_time = speed_of_sound_mm_per_s(temperature_cC);
+  // Assert: the constexpr value the scheduler's minimum cycle is built on, and the generator's.
+  EXPECT_EQ(run_time, kDesignSpeedMmPerS);
+  EXPECT_EQ(run_time, BN_SOUND_DESIGN_SPEED_MM_PER_S);
+}
+
 class RangeConverterTest : public ::testing::Test {
  protected:
   RangeConverter converter;

@@ -2,6 +2,7 @@
 // after the true time of flight at the simulated temperature, quantised to 0.5 us capture ticks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <map>
@@ -14,6 +15,10 @@
 
 namespace bn {
 namespace {
+
+// One default slot, and the SRF04's trigger interval (protocol/spec.yaml timing).
+const uint32_t kSlotUs = static_cast<uint32_t>(BN_TIMING_DEFAULT_SLOT_US);
+const uint32_t kTriggerIntervalUs = static_cast<uint32_t>(BN_TIMING_RECEIVER_TRIGGER_INTERVAL_US);
 
 using test::reference_mm_per_us;
 
@@ -123,7 +128,7 @@ TEST_F(RobotSchedulerTest, PingsTheConfiguredBeaconsRoundRobinInOrder) {
   for (uint8_t id : {uint8_t{3}, uint8_t{5}, uint8_t{9}}) beacons[id].distance_mm = 1000.0 * id;
   use_schedule({3, 5, 9});
   scheduler.start();
-  run_for_us(6 * 31000);
+  run_for_us(6 * kSlotUs);
   ASSERT_GE(pings.size(), 6u);
   const uint8_t expected[] = {3, 5, 9, 3, 5, 9};
   for (int i = 0; i < 6; ++i) EXPECT_EQ(pings[i].beacon_id, expected[i]) << i;
@@ -138,7 +143,7 @@ TEST_F(RobotSchedulerTest, RangesMatchTheSimulatedDistancesWithinOneCaptureTick)
   use_schedule({1, 2, 3, 4});
   scheduler.start();
   // Test
-  run_for_us(8 * 31000);
+  run_for_us(8 * kSlotUs);
   // Assert
   ASSERT_GE(sink.ranges.size(), 8u);
   EXPECT_TRUE(sink.timeouts.empty());
@@ -155,7 +160,7 @@ TEST_F(RobotSchedulerTest, RangeTimestampIsThePingsTxDone) {
   beacons[1].distance_mm = 1500;
   use_schedule({1});
   scheduler.start();
-  run_for_us(31000);
+  run_for_us(kSlotUs);
   ASSERT_EQ(sink.ranges.size(), 1u);
   ASSERT_EQ(radio.sent.size(), 1u);
   EXPECT_EQ(sink.ranges[0].t_us, radio.sent[0].at_us + radio.tx_airtime_us);
@@ -214,7 +219,7 @@ TEST_F(RobotSchedulerTest, EightBeaconsGiveAtLeastTwentyRangesPerSecond) {
   // Assert
   EXPECT_TRUE(sink.timeouts.empty());
   EXPECT_GE(sink.ranges.size(), 20u);
-  // and as many as the cycle allows (31 ms slot: 32 complete pings in the second)
+  // and as many as the cycle allows (50 ms: 20 pings in the second)
   EXPECT_NEAR(static_cast<double>(sink.ranges.size()), 1e6 / scheduler.cycle_us(), 1.0);
   RecordProperty("ranges_per_second_8_beacons_minus_10C", static_cast<int>(sink.ranges.size()));
 }
@@ -225,7 +230,7 @@ TEST_F(RobotSchedulerTest, BeaconThatNeverAnswersTimesOutWhileTheOthersKeepRangi
   beacons[3].distance_mm = 2000;
   use_schedule({1, 2, 3});
   scheduler.start();
-  run_for_us(12 * 31000);
+  run_for_us(12 * kSlotUs);
   ASSERT_GE(sink.timeouts.size(), 3u);
   for (const bn_range_timeout_t& timeout : sink.timeouts) {
     EXPECT_EQ(timeout.beacon_id, 2);
@@ -235,19 +240,26 @@ TEST_F(RobotSchedulerTest, BeaconThatNeverAnswersTimesOutWhileTheOthersKeepRangi
   EXPECT_EQ(scheduler.counters().range_timeouts, sink.timeouts.size());
 }
 
-TEST_F(RobotSchedulerTest, AfterASilentWindowTheNextPingWaitsForTheReceiverTimeout) {
-  // Fixture: beacon 1 is silent; the SRF04 keeps ECHO high ~36 ms after hearing nothing.
+TEST_F(RobotSchedulerTest, PingsAreNeverCloserThanTheSrf04TriggerInterval) {
+  // Fixture: beacon 1 is silent (the SRF04 then holds ECHO high ~36 ms and ignores triggers),
+  // beacon 2 answers; a CONFIG-style short slot asks for pings every 5 ms.
   beacons[1].hears_pings = false;
   beacons[2].distance_mm = 2000;
-  use_schedule({1, 2});
+  ScheduleConfig schedule = default_schedule_config();
+  for (uint8_t i = 0; i < kMaxScheduledBeacons; ++i) schedule.beacon_ids[i] = 0;
+  schedule.beacon_ids[0] = 1;
+  schedule.beacon_ids[1] = 2;
+  schedule.slot_us = 5000;
+  ASSERT_TRUE(scheduler.configure(schedule));
   scheduler.start();
   // Test
-  run_for_us(3 * 40000);
-  // Assert: beacon 2 is pinged kReceiverRecoveryUs after beacon 1, not one slot after it, and
-  // beacon 1 one slot after beacon 2.
-  ASSERT_GE(radio.sent.size(), 3u);
-  EXPECT_EQ(radio.sent[1].at_us - radio.sent[0].at_us, kReceiverRecoveryUs);
-  EXPECT_EQ(radio.sent[2].at_us - radio.sent[1].at_us, scheduler.cycle_us());
+  run_for_us(6 * kTriggerIntervalUs);
+  // Assert: every trigger (one per ping) is 50 ms after the previous one, silent window or not.
+  ASSERT_GE(radio.sent.size(), 5u);
+  for (size_t i = 1; i < radio.sent.size(); ++i) {
+    EXPECT_EQ(radio.sent[i].at_us - radio.sent[i - 1].at_us, kTriggerIntervalUs) << i;
+  }
+  EXPECT_EQ(scheduler.cycle_us(), kTriggerIntervalUs);
   ASSERT_GE(sink.ranges.size(), 1u);
   EXPECT_NEAR(sink.ranges[0].range_mm_q4, 2000 * 16, tolerance_mm_q4());
 }
@@ -257,7 +269,7 @@ TEST_F(RobotSchedulerTest, EchoAfterTheDirectBurstIsIgnoredAndFlagged) {
   beacons[1].echo_extra_mm = {800.0, 2600.0};
   use_schedule({1});
   scheduler.start();
-  run_for_us(31000);
+  run_for_us(kSlotUs);
   ASSERT_EQ(sink.ranges.size(), 1u);
   EXPECT_NEAR(sink.ranges[0].range_mm_q4, 1500 * 16, tolerance_mm_q4());
   EXPECT_NE(sink.ranges[0].flags & BN_RANGE_FLAGS_ECHO_IGNORED, 0);
@@ -272,7 +284,7 @@ TEST_F(RobotSchedulerTest, LateBurstAfterTheWindowIsNotARangeAndDoesNotSpoilTheN
   use_schedule({1, 2});
   scheduler.start();
   // Test
-  run_for_us(2 * 31000);
+  run_for_us(2 * kSlotUs);
   // Assert
   ASSERT_EQ(sink.timeouts.size(), 1u);
   EXPECT_EQ(sink.timeouts[0].beacon_id, 1);
@@ -291,7 +303,7 @@ TEST_F(RobotSchedulerTest, EdgeBeforeTheBurstCouldHaveFiredIsIgnored) {
   run_for_us(100);  // the PING is out, TX_DS comes at +200 us
   ASSERT_EQ(radio.sent.size(), 1u);
   receiver.schedule_arrival(radio.sent[0].at_us + radio.tx_airtime_us + 400, 0);  // noise
-  run_for_us(31000);
+  run_for_us(kSlotUs);
   ASSERT_EQ(sink.ranges.size(), 1u);
   EXPECT_NEAR(sink.ranges[0].range_mm_q4, 2500 * 16, tolerance_mm_q4());
   EXPECT_EQ(scheduler.counters().early_arrivals, 1);
@@ -301,7 +313,7 @@ TEST_F(RobotSchedulerTest, BurstFromCloserThanTheMinimumRangeIsATooNearTimeout) 
   beacons[1].distance_mm = 50;  // below the default 100 mm gate
   use_schedule({1});
   scheduler.start();
-  run_for_us(31000);
+  run_for_us(kSlotUs);
   EXPECT_TRUE(sink.ranges.empty());
   ASSERT_EQ(sink.timeouts.size(), 1u);
   EXPECT_EQ(sink.timeouts[0].reason, BN_TIMEOUT_REASON_TOO_NEAR);
@@ -314,7 +326,7 @@ TEST_F(RobotSchedulerTest, BurstFromBeyondTheMaximumRangeGateIsATooFarTimeout) {
   beacons[1].distance_mm = 4500;  // inside the 6 m capture window, beyond the gate
   use_schedule({1});
   scheduler.start();
-  run_for_us(31000);
+  run_for_us(kSlotUs);
   ASSERT_EQ(sink.timeouts.size(), 1u);
   EXPECT_EQ(sink.timeouts[0].reason, BN_TIMEOUT_REASON_TOO_FAR);
 }
@@ -323,10 +335,10 @@ TEST_F(RobotSchedulerTest, SuddenJumpIsAJitterGateTimeout) {
   beacons[1].distance_mm = 2000;
   use_schedule({1});
   scheduler.start();
-  run_for_us(31000);
+  run_for_us(kSlotUs);
   ASSERT_EQ(sink.ranges.size(), 1u);
   beacons[1].distance_mm = 3000;  // 1 m in 30 ms: not a robot
-  run_for_us(31000);
+  run_for_us(kSlotUs);
   ASSERT_EQ(sink.timeouts.size(), 1u);
   EXPECT_EQ(sink.timeouts[0].reason, BN_TIMEOUT_REASON_JITTER_GATE);
 }
@@ -335,7 +347,7 @@ TEST_F(RobotSchedulerTest, RadioThatRefusesThePingGivesRadioTxFailed) {
   radio.refuse_sends = true;
   use_schedule({1});
   scheduler.start();
-  run_for_us(31000);
+  run_for_us(kSlotUs);
   ASSERT_GE(sink.timeouts.size(), 1u);
   EXPECT_EQ(sink.timeouts[0].reason, BN_TIMEOUT_REASON_RADIO_TX_FAILED);
   EXPECT_EQ(scheduler.counters().radio_tx_failures, sink.timeouts.size());
@@ -353,9 +365,9 @@ TEST_F(RobotSchedulerTest, MissingTxDoneGivesRadioTxFailedAndPersistentFailureSt
   const int kicks_while_healthy = watchdog.kicks;
   EXPECT_GT(kicks_while_healthy, 0);
   // Test: many more in a row.
-  run_for_us((kMaxConsecutiveTxFailures + 1) * 31000);
+  run_for_us((kMaxConsecutiveTxFailures + 1) * kSlotUs);
   const int kicks = watchdog.kicks;
-  run_for_us(31000);
+  run_for_us(kSlotUs);
   // Assert
   EXPECT_GE(sink.timeouts.size(), kMaxConsecutiveTxFailures);
   EXPECT_EQ(watchdog.kicks, kicks);
@@ -379,7 +391,7 @@ TEST_F(RobotSchedulerWrapTest, RangingIsUnaffectedByTheTimerWrapAroundAtTwoToThe
   beacons[2].distance_mm = 800;
   use_schedule({1, 2});
   scheduler.start();
-  run_for_us(8 * 31000);
+  run_for_us(8 * kSlotUs);
   EXPECT_TRUE(sink.timeouts.empty());
   ASSERT_GE(sink.ranges.size(), 7u);
   bool saw_wrap = false;
@@ -399,19 +411,19 @@ TEST_F(RobotSchedulerTest, ConfigChangesTheScheduleSlotAndTemperatureOverride) {
   config.token = 1;
   config.action = 1;  // apply and start
   config.temperature_override_cC = 3000;
-  config.slot_us = 40000;
+  config.slot_us = 60000;
   config.beacon_ids[0] = 4;
   config.beacon_ids[3] = 6;
   room_temperature_C = 30.0;
   // Test
   ASSERT_TRUE(scheduler.apply_config(config));
-  run_for_us(4 * 40000 - 1000);
+  run_for_us(4 * 60000 - 1000);
   // Assert
   ASSERT_EQ(pings.size(), 4u);
   EXPECT_EQ(pings[0].beacon_id, 4);
   EXPECT_EQ(pings[1].beacon_id, 6);
   EXPECT_EQ(pings[2].beacon_id, 4);
-  EXPECT_EQ(scheduler.cycle_us(), 40000u);
+  EXPECT_EQ(scheduler.cycle_us(), 60000u);
   ASSERT_GE(sink.ranges.size(), 3u);
   EXPECT_EQ(sink.ranges[0].temperature_cC, 3000);
   EXPECT_EQ(sink.ranges[0].flags, BN_RANGE_FLAGS_TEMPERATURE_OVERRIDE);
@@ -421,7 +433,7 @@ TEST_F(RobotSchedulerTest, ConfigChangesTheScheduleSlotAndTemperatureOverride) {
 TEST_F(RobotSchedulerTest, ConfigStopEndsThePinging) {
   use_schedule({1});
   scheduler.start();
-  run_for_us(31000);
+  run_for_us(kSlotUs);
   bn_config_t config{};
   config.action = 2;
   ASSERT_TRUE(scheduler.apply_config(config));
@@ -445,11 +457,61 @@ TEST_F(RobotSchedulerTest, ConfigWithAnEmptyScheduleIsRefusedAndTheOldOneKept) {
 
 TEST_F(RobotSchedulerTest, SlotShorterThanWindowPlusGuardIsStretched) {
   ScheduleConfig schedule = default_schedule_config();
-  schedule.slot_us = 5000;
+  schedule.slot_us = static_cast<uint16_t>(BN_TIMING_SLOT_MIN_US);
   ASSERT_TRUE(scheduler.configure(schedule));
   EXPECT_EQ(scheduler.cycle_us(), scheduler.min_cycle_us());
-  // TX allowance + latency + window (6 m at 20 C + margin) + settle + guard
-  EXPECT_NEAR(scheduler.min_cycle_us(), 500 + 800 + 6000 / 0.3432 + 1000 + 100 + 10000, 50);
+  EXPECT_EQ(scheduler.cycle_us(), kMinCycleUs);
+}
+
+TEST_F(RobotSchedulerTest, ALongGuardMakesThePingFloorTheCycle) {
+  // Fixture: a long guard, so one ping's radio and sound outlast the receiver's trigger interval.
+  ScheduleConfig schedule = default_schedule_config();
+  schedule.slot_us = static_cast<uint16_t>(BN_TIMING_SLOT_MIN_US);
+  schedule.guard_us = 40000;
+  // Test
+  ASSERT_TRUE(scheduler.configure(schedule));
+  // Assert: TX allowance + latency + window (6 m at the design temperature + margin) + settle +
+  // guard, whatever the measured temperature (the fixture's is 20 C).
+  const double window_us = static_cast<double>(BN_RANGE_CAPTURE_MAX_MM) /
+                           reference_mm_per_us(BN_SOUND_DESIGN_TEMPERATURE_cC / 100.0);
+  EXPECT_GT(scheduler.min_cycle_us(), kTriggerIntervalUs);
+  EXPECT_EQ(scheduler.cycle_us(), scheduler.min_cycle_us());
+  EXPECT_NEAR(scheduler.min_cycle_us(), 500 + 800 + window_us + 1000 + 100 + 40000, 80);
+}
+
+TEST_F(RobotSchedulerTest, MinimumCycleIsTheSpecsDerivedOneAtAnyTemperatureAboveTheDesignOne) {
+  // The spec's parts, with the capture window for the longest range at the design temperature
+  // in double precision (the board rounds c down to whole mm/ms, so it is up to 0.4 % longer).
+  const double window_us = static_cast<double>(BN_RANGE_CAPTURE_MAX_MM) /
+                           reference_mm_per_us(BN_SOUND_DESIGN_TEMPERATURE_cC / 100.0);
+  const double parts_us = static_cast<double>(
+      BN_TIMING_TX_ALLOWANCE_US + BN_TIMING_BEACON_BURST_LATENCY_US + BN_TIMING_CAPTURE_MARGIN_US +
+      BN_TIMING_CAPTURE_SETTLE_US + BN_TIMING_GUARD_US);
+  for (int temperature_cC = static_cast<int>(BN_SOUND_DESIGN_TEMPERATURE_cC);
+       temperature_cC <= static_cast<int>(BN_SOUND_TEMPERATURE_MAX_cC); temperature_cC += 500) {
+    scheduler.set_measured_temperature_cC(static_cast<int16_t>(temperature_cC));
+    EXPECT_EQ(scheduler.min_cycle_us(), kMinCycleUs) << temperature_cC;
+  }
+  // what protocol/gen/derived.py generated
+  EXPECT_EQ(kPingFloorUs, BN_TIMING_PING_FLOOR_US);
+  EXPECT_EQ(kMinCycleUs, BN_TIMING_MIN_CYCLE_US);
+  EXPECT_GE(kPingFloorUs, parts_us + window_us);
+  EXPECT_LT(kPingFloorUs, parts_us + window_us * 1.004);
+  EXPECT_EQ(kMinCycleUs, std::max(kPingFloorUs, kTriggerIntervalUs));
+  EXPECT_GE(BN_TIMING_DEFAULT_SLOT_US, kMinCycleUs);
+}
+
+TEST_F(RobotSchedulerTest, MinimumCycleStretchesBelowTheDesignTemperature) {
+  // Fixture: a guard long enough that the ping's floor, not the trigger interval, sets the cycle.
+  ScheduleConfig schedule = default_schedule_config();
+  schedule.guard_us = 40000;
+  ASSERT_TRUE(scheduler.configure(schedule));
+  scheduler.set_measured_temperature_cC(static_cast<int16_t>(BN_SOUND_DESIGN_TEMPERATURE_cC));
+  const uint32_t at_design_us = scheduler.min_cycle_us();
+  // Test
+  scheduler.set_measured_temperature_cC(static_cast<int16_t>(BN_SOUND_TEMPERATURE_MIN_cC));
+  // Assert
+  EXPECT_GT(scheduler.min_cycle_us(), at_design_us);
 }
 
 TEST_F(RobotSchedulerTest, StopDuringACaptureDropsItWithoutOutput) {
@@ -470,8 +532,27 @@ TEST_F(RobotSchedulerTest, SyncRepliesForTheCurrentPingAreCounted) {
   beacons[2].sends_sync = false;
   use_schedule({1, 2});
   scheduler.start();
-  run_for_us(4 * 31000);
+  run_for_us(4 * kSlotUs);
   EXPECT_EQ(scheduler.counters().syncs, 2);
+}
+
+TEST_F(RobotSchedulerTest, IdleForSaysWhenBlockingWorkWouldDelayNoPing) {
+  // Fixture: one beacon at 1 m, so a ping's capture ends well before the next slot.
+  beacons[1].distance_mm = 1000;
+  use_schedule({1});
+  EXPECT_TRUE(scheduler.idle_for_us(1000000));  // stopped: nothing is timed
+  scheduler.start();
+  run_for_us(1000);
+  // Assert: not while a ping is in flight or capturing.
+  ASSERT_NE(scheduler.state(), RobotScheduler::kWaitingForSlot);
+  EXPECT_FALSE(scheduler.idle_for_us(1));
+  // After the window closed: idle for a while, but never up to or past the next ping.
+  run_for_us(30000);
+  ASSERT_EQ(scheduler.state(), RobotScheduler::kWaitingForSlot);
+  const uint32_t until_next_ping_us = kSlotUs - 31000;
+  EXPECT_TRUE(scheduler.idle_for_us(until_next_ping_us - 100));
+  EXPECT_FALSE(scheduler.idle_for_us(until_next_ping_us));
+  EXPECT_FALSE(scheduler.idle_for_us(kSlotUs));
 }
 
 }  // namespace

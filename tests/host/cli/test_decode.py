@@ -1,4 +1,4 @@
-"""`beaconnav decode`: every valid frame out as JSON, errors summarised, exit 0."""
+"""`beaconnav decode`: every valid frame out as JSON, errors summarised; exit 1 if none."""
 
 from __future__ import annotations
 
@@ -73,15 +73,16 @@ def test_that_a_missing_file_is_one_clear_line_and_exit_1(
     assert err == f"beaconnav decode: error: {missing}: no such file\n"
 
 
-def test_that_pure_garbage_exits_0_with_errors_counted(
+def test_that_pure_garbage_exits_1_with_errors_counted(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     capture = tmp_path / "noise.bin"
     capture.write_bytes(bytes(random.Random(5).randrange(256) for _ in range(5000)))
-    assert main(["decode", str(capture)]) == 0
+    assert main(["decode", str(capture)]) == 1
     out, err = capsys.readouterr()
     assert out == ""
-    assert "0 frames" in err and "garbage_bytes" in err
+    assert len(err.splitlines()) == 1
+    assert "no valid frame in 5000 bytes" in err and "garbage_bytes" in err
 
 
 def test_that_a_board_with_another_fingerprint_is_warned_about_once(

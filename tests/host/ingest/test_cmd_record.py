@@ -5,15 +5,20 @@ from __future__ import annotations
 import os
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 from ingest_helpers import session_frames, wire
 
-from beaconnav.cli import main
+from beaconnav.cli import cmd_record, main
+from beaconnav.errors import BeaconnavError
 from beaconnav.ingest import ReplaySource, read_recording
-from beaconnav.ingest.recorder import FILE_HEADER
+from beaconnav.ingest.recorder import FILE_HEADER, KIND_HOST_LINK
+
+#: --duration-s of a test recording: only a hang guard (the clock below ends it).
+GUARD_S = "60"
 
 
 @pytest.fixture
@@ -30,7 +35,7 @@ def _send_later(robot_fd: int, data: bytes, recording: Path) -> threading.Thread
     already = recording.stat().st_size if recording.exists() else 0
 
     def send() -> None:
-        give_up = time.monotonic() + 10.0
+        give_up = time.monotonic() + 60.0
         while time.monotonic() < give_up:
             if recording.exists() and recording.stat().st_size > max(already, len(FILE_HEADER)):
                 break
@@ -42,15 +47,44 @@ def _send_later(robot_fd: int, data: bytes, recording: Path) -> threading.Thread
     return thread
 
 
+def _recorded_bytes(path: Path) -> int:
+    try:
+        records, _ = read_recording(path)
+    except (BeaconnavError, OSError, ValueError):
+        return 0  # not there yet, or a record half written
+    return sum(len(r.payload) for r in records if r.kind == KIND_HOST_LINK)
+
+
+@pytest.fixture
+def ends_when_recorded(monkeypatch: pytest.MonkeyPatch) -> Callable[[Path, int], None]:
+    """``record --duration-s``'s clock: real time until the recording holds ``total`` bytes of
+    host link, then past any deadline. The run ends as a timed recording does, as soon as
+    everything sent is recorded however loaded the machine is, never in the middle of it (a
+    fixed 2 s window was too short under load); the duration is then only a hang guard."""
+
+    def arm(path: Path, total: int) -> None:
+        def monotonic() -> float:
+            now = time.monotonic()
+            return now + 1e6 if _recorded_bytes(path) >= total else now
+
+        monkeypatch.setattr(cmd_record, "time", SimpleNamespace(monotonic=monotonic))
+
+    return arm
+
+
 def test_that_a_recording_replays_to_the_frames_sent(
-    pty_port: tuple[int, str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    pty_port: tuple[int, str],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    ends_when_recorded: Callable[[Path, int], None],
 ) -> None:
     robot_fd, port = pty_port
     out = tmp_path / "run.bnrec"
     frames = session_frames(25)
+    ends_when_recorded(out, len(wire(frames)))
     sender = _send_later(robot_fd, wire(frames), out)
 
-    status = main(["record", "--port", port, "--out", str(out), "--duration-s", "2.0"])
+    status = main(["record", "--port", port, "--out", str(out), "--duration-s", GUARD_S])
     sender.join()
 
     assert status == 0
@@ -61,21 +95,27 @@ def test_that_a_recording_replays_to_the_frames_sent(
 
 
 def test_that_an_existing_recording_is_kept_unless_appending(
-    pty_port: tuple[int, str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    pty_port: tuple[int, str],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    ends_when_recorded: Callable[[Path, int], None],
 ) -> None:
     robot_fd, port = pty_port
     out = tmp_path / "run.bnrec"
     first = session_frames(5)
+    ends_when_recorded(out, len(wire(first)))
     sender = _send_later(robot_fd, wire(first), out)
-    assert main(["record", "--port", port, "--out", str(out), "--duration-s", "2.0"]) == 0
+    assert main(["record", "--port", port, "--out", str(out), "--duration-s", GUARD_S]) == 0
     sender.join()
 
     refused = main(["record", "--port", port, "--out", str(out), "--duration-s", "0.1"])
     assert refused == 1
     assert "exists; use --append" in capsys.readouterr().err
 
-    sender = _send_later(robot_fd, wire(session_frames(3, start_us=900_000)), out)
-    args = ["record", "--port", port, "--out", str(out), "--duration-s", "2.0", "--append"]
+    second = wire(session_frames(3, start_us=900_000))
+    ends_when_recorded(out, len(wire(first)) + len(second))
+    sender = _send_later(robot_fd, second, out)
+    args = ["record", "--port", port, "--out", str(out), "--duration-s", GUARD_S, "--append"]
     assert main(args) == 0
     sender.join()
     assert len(list(ReplaySource(out))) == len(first) + 1 + 3 + 1

@@ -88,7 +88,7 @@ def _record_live_serial_session(path: Path) -> list[Event]:
                 os.write(robot_fd, frames[start : start + 50])
                 time.sleep(0.002)
                 events += source.poll(0.01)
-            give_up = time.monotonic() + 5.0
+            give_up = time.monotonic() + 60.0  # a bound, not a pace: loaded machines are slow
             while len(events) < expected and time.monotonic() < give_up:
                 events += source.poll(0.05)
     finally:

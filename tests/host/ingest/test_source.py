@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import signal
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -17,10 +18,13 @@ import can
 import pytest
 from ingest_helpers import session_frames, wire
 
+from beaconnav.cli.signals import signals_as_exceptions
+from beaconnav.errors import Terminated
 from beaconnav.ingest import MemorySource, RangeSource, Recorder, ReplaySource
 from beaconnav.ingest.can_source import CanSource
 from beaconnav.ingest.events import Event
 from beaconnav.ingest.serial_source import SerialSource
+from beaconnav.ingest.source import Received
 from beaconnav.protocol.can import encode_can
 
 FRAMES = session_frames(30, start_us=(1 << 32) - 300_000)  # crosses the clock wrap
@@ -118,3 +122,21 @@ def test_that_a_closed_source_yields_nothing_more(transport: tuple[str, RangeSou
     assert source.closed
     assert source.poll(0.0) == []
     assert list(source) == []
+
+
+class _SignalledMidChunk(MemorySource):
+    """SIGTERM lands after the chunk is read (and would be recorded), before it is counted."""
+
+    def _receive(self, timeout_s: float | None) -> list[Received] | None:
+        received = super()._receive(timeout_s)
+        if received:
+            os.kill(os.getpid(), signal.SIGTERM)  # handled before the next bytecode
+        return received
+
+
+def test_that_a_source_counts_the_chunk_in_flight_before_a_sigterm_stops_it() -> None:
+    frames = session_frames(6)
+    source = _SignalledMidChunk([wire(frames)])
+    with signals_as_exceptions(), pytest.raises(Terminated):
+        source.poll(0.0)
+    assert sum(source.stats.frames.values()) == len(frames)

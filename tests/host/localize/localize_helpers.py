@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from beaconnav.deployment import Beacon, CoverageModel, Deployment
+from beaconnav.sim import SimConfig, World, WorldRun, simulate
 
 
 def ring_deployment(
@@ -44,50 +45,8 @@ def ring_deployment_8() -> Deployment:
     return ring_deployment([(float(x), float(y)) for x, y in RING_8])
 
 
-def host_link_bytes(events: list[object]) -> bytes:
-    """Synthetic events as the raw host-link bytes a robot board would send."""
-    from beaconnav.ingest.events import OdometryEvent, RangeEvent, TimeoutEvent
-    from beaconnav.protocol import encode_frame
-
-    chunks: list[bytes] = []
-    for event in events:
-        if isinstance(event, RangeEvent):
-            chunks.append(
-                encode_frame(
-                    "RANGE",
-                    {
-                        "t_us": round(event.t_s * 1e6),
-                        "beacon_id": event.beacon_id,
-                        "seq": event.seq,
-                        "tof_us": event.range_m / 343.0 * 1e6,
-                        "range_mm": event.range_m * 1000.0,
-                        "temperature_cC": 2150,
-                        "flags": 0,
-                    },
-                )
-            )
-        elif isinstance(event, TimeoutEvent):
-            chunks.append(
-                encode_frame(
-                    "RANGE_TIMEOUT",
-                    {
-                        "t_us": round(event.t_s * 1e6),
-                        "beacon_id": event.beacon_id,
-                        "seq": event.seq,
-                        "reason": event.reason,
-                    },
-                )
-            )
-        elif isinstance(event, OdometryEvent):
-            chunks.append(
-                encode_frame(
-                    "ODOMETRY",
-                    {
-                        "t_us": round(event.t_s * 1e6),
-                        "dx_mm": round(event.dx_m * 1000.0),
-                        "dy_mm": round(event.dy_m * 1000.0),
-                        "dtheta_mrad": round(event.dtheta_rad * 1000.0),
-                    },
-                )
-            )
-    return b"".join(chunks)
+def world_run(
+    deployment: Deployment, route: list[tuple[float, float]], seed: int, **config: object
+) -> WorldRun:
+    """The simulated world driving straight through ``route`` (no map)."""
+    return simulate(deployment, World.through(route), SimConfig(seed=seed, **config))  # type: ignore[arg-type]

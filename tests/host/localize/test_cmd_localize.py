@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from localize_helpers import host_link_bytes, ring_deployment_8
+from localize_helpers import ring_deployment_8, world_run
 
 from beaconnav.cli import main
 from beaconnav.deployment import save_deployment
-from beaconnav.localize.synthetic import SyntheticOptions, simulate_run
+from beaconnav.protocol import encode_frame
 
 ROUTE = [(1.0, 1.0), (3.0, 1.0), (3.0, 2.0)]
 
@@ -20,12 +20,13 @@ ROUTE = [(1.0, 1.0), (3.0, 1.0), (3.0, 2.0)]
 @pytest.fixture
 def replay(tmp_path: Path) -> tuple[Path, Path, np.ndarray]:
     deployment = ring_deployment_8()
-    run = simulate_run(deployment, ROUTE, SyntheticOptions(), np.random.default_rng(1))
+    run = world_run(deployment, ROUTE, seed=1)
     deployment_path = tmp_path / "deployment.yaml"
     save_deployment(deployment_path, deployment)
     wire = tmp_path / "run.bin"
-    wire.write_bytes(host_link_bytes(run.events))
-    return deployment_path, wire, run.truth
+    wire.write_bytes(run.wire())
+    truth = np.column_stack((run.odometry_t_us / 1e6, run.true_poses))
+    return deployment_path, wire, truth
 
 
 def test_that_a_replay_gives_one_pose_line_per_update_near_the_truth(
@@ -168,18 +169,19 @@ def test_that_a_recording_of_the_same_bytes_reproduces_the_poses_bit_for_bit(
 def test_that_odometry_from_a_file_is_merged_with_the_ranges(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from beaconnav.ingest.events import OdometryEvent
-
     deployment = ring_deployment_8()
-    run = simulate_run(deployment, ROUTE, SyntheticOptions(), np.random.default_rng(3))
+    run = world_run(deployment, ROUTE, seed=3)
     deployment_path = tmp_path / "deployment.yaml"
     save_deployment(deployment_path, deployment)
     wire = tmp_path / "ranges.bin"
-    wire.write_bytes(host_link_bytes([e for e in run.events if not isinstance(e, OdometryEvent)]))
+    # The board of a base that does not feed it odometry: everything but ODOMETRY frames.
+    wire.write_bytes(
+        b"".join(encode_frame(m.type, m.fields) for m in run.messages if m.type != "ODOMETRY")
+    )
     odometry = tmp_path / "odometry.jsonl"
     lines = [
-        json.dumps({"t": float(t), "x": float(x), "y": float(y), "theta": float(theta)})
-        for t, x, y, theta in run.truth
+        json.dumps({"t": t_us / 1e6, "x": float(x), "y": float(y), "theta": float(theta)})
+        for t_us, (x, y, theta) in zip(run.odometry_t_us.tolist(), run.true_poses, strict=True)
     ]
     lines.insert(5, '{"t": 0.2, "x": NaN, "y": 0, "theta": 0}')
     odometry.write_text("\n".join(lines) + "\n")
@@ -193,6 +195,8 @@ def test_that_odometry_from_a_file_is_merged_with_the_ranges(
             str(wire),
             "--odometry",
             str(odometry),
+            "--initial-pose",
+            "1,1,0",
             "--particles",
             "1500",
             "--seed",
@@ -203,12 +207,11 @@ def test_that_odometry_from_a_file_is_merged_with_the_ranges(
     )
     assert status == 0
     poses = [json.loads(line) for line in out.read_text().splitlines()]
-    errors = [
-        math.hypot(p["x"] - run.truth[k, 1], p["y"] - run.truth[k, 2])
-        for p in poses
-        for k in [int(np.argmin(np.abs(run.truth[:, 0] - p["t"])))]
-    ]
-    assert max(errors[5:]) < 0.05
+    truth = run.poses_at([p["t"] for p in poses])
+    errors = [math.hypot(p["x"] - x, p["y"] - y) for p, (x, y, _) in zip(poses, truth, strict=True)]
+    # From the docked start the file's odometry keeps the track within centimetres; ranges
+    # alone (no odometry merged) stray by 0.17..0.44 m on this route (seeds 3..6).
+    assert max(errors) < 0.03
     assert "1 bad lines skipped" in capsys.readouterr().err
 
 

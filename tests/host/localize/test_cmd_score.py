@@ -36,7 +36,8 @@ def test_that_the_score_reports_rmse_p95_and_waypoint_errors(
 ) -> None:
     truth, poses = files
     report = tmp_path / "score.json"
-    assert main(["score", "--truth", str(truth), "--poses", str(poses), "--json", str(report)]) == 0
+    args = ["score", "--truth", str(truth), "--poses", str(poses)]
+    assert main([*args, "--json-out", str(report)]) == 0
     scores = json.loads(report.read_text())
     expected_rmse = ((20 * 0.03**2 + 0.13**2) / 21) ** 0.5
     assert scores["n_poses"] == 21
@@ -46,6 +47,16 @@ def test_that_the_score_reports_rmse_p95_and_waypoint_errors(
     captured = capsys.readouterr()
     assert "RMSE: " in captured.out and "p95: " in captured.out
     assert "2 lines skipped" in captured.err
+
+
+def test_that_json_prints_what_json_out_writes(
+    files: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    truth, poses = files
+    report = tmp_path / "score.json"
+    args = ["score", "--truth", str(truth), "--poses", str(poses)]
+    assert main([*args, "--json", "--json-out", str(report)]) == 0
+    assert json.loads(capsys.readouterr().out) == json.loads(report.read_text())
 
 
 def test_that_a_deployment_adds_error_over_pcrb_and_a_plot(
@@ -67,7 +78,7 @@ def test_that_a_deployment_adds_error_over_pcrb_and_a_plot(
             str(deployment),
             "--png",
             str(png),
-            "--json",
+            "--json-out",
             str(report),
         ]
     )
@@ -88,7 +99,7 @@ def test_that_poses_outside_the_truth_time_are_an_error_not_a_traceback(
     assert "beaconnav score: error:" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("option", ["--json", "--png"])
+@pytest.mark.parametrize("option", ["--json-out", "--png"])
 def test_that_a_score_output_that_is_a_directory_is_one_line_not_a_traceback(
     files: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str], option: str
 ) -> None:

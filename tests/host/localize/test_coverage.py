@@ -1,13 +1,14 @@
-"""Coverage and walls: the localiser agrees with the placement model and honours walls."""
+"""Coverage and walls: the localiser uses the geometry model and honours walls."""
 
 from __future__ import annotations
 
 import numpy as np
 from localize_helpers import ring_deployment
 
+from beaconnav._types import BoolArray, FloatArray
+from beaconnav.geometry import TriangleCoverage
 from beaconnav.localize.coverage import BeaconTable, Visibility
-from beaconnav.localize.maps import BoolArray, BoxMap, FloatArray
-from beaconnav.placement.coverage import TriangleCoverage
+from beaconnav.localize.maps import BoxMap
 
 
 class WallMap:
@@ -22,14 +23,9 @@ class WallMap:
         free: BoolArray = inside & ~in_wall
         return free
 
-    def line_of_sight(self, origin_xy: tuple[float, float], points_xy: FloatArray) -> BoolArray:
-        x0, y0 = origin_xy
-        x1, y1 = points_xy[:, 0], points_xy[:, 1]
-        crosses = (x0 - 2.0) * (x1 - 2.0) < 0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            y_at_wall = y0 + (y1 - y0) * (2.0 - x0) / (x1 - x0)
-        clear: BoolArray = ~(crosses & (y_at_wall < 3.0))
-        return clear
+    @property
+    def walls(self) -> FloatArray:
+        return np.array([[2.0, 0.0, 2.0, 3.0]])
 
 
 def test_that_triangle_coverage_matches_the_placement_model() -> None:

@@ -7,13 +7,11 @@ import math
 import numpy as np
 import pytest
 
+from beaconnav.geometry import wrap_angle
 from beaconnav.localize.motion import (
     OdometryNoise,
-    compose,
-    decompose,
     sample_motion,
     variances,
-    wrap_angle,
 )
 
 NOISE = OdometryNoise(alpha1=0.05, alpha2=0.01, alpha3=0.02, alpha4=0.01)
@@ -45,22 +43,39 @@ def test_that_a_turn_on_the_spot_only_spreads_heading_and_a_little_position() ->
     )
 
 
-def test_that_driving_backwards_is_a_negative_translation_not_a_half_turn() -> None:
-    rot1, trans, rot2 = decompose(-0.5, 0.0, 0.0)
-    assert (rot1, trans, rot2) == pytest.approx((0.0, -0.5, 0.0))
+def test_that_particles_driving_backwards_stay_facing_forwards() -> None:
     state = _moved((-0.5, 0.0, 0.0), count=20_000)
     assert state[0].mean() == pytest.approx(-0.5, abs=5e-3)
     assert np.abs(wrap_angle(state[2])).max() < 0.5
 
 
-def test_that_composed_increments_equal_moving_twice() -> None:
-    first = (1.0, 0.0, math.pi / 2)
-    second = (1.0, 0.0, 0.0)
-    assert compose(first, second) == pytest.approx((1.0, 1.0, math.pi / 2))
+def test_that_composed_steps_spread_like_the_steps_one_by_one_not_like_one_long_step() -> None:
+    from beaconnav.localize.motion import accumulate, sample_composite
+    from beaconnav.localize.runner import PendingMotion
 
-
-def test_that_wrapped_angles_land_in_minus_pi_to_pi() -> None:
-    angles = np.array([-7.0, -math.pi, 0.0, 3.5, 10.0])
-    wrapped = wrap_angle(angles)
-    assert np.all((wrapped >= -math.pi) & (wrapped < math.pi))
-    assert np.allclose(np.cos(wrapped), np.cos(angles))
+    steps = [(0.05, 0.0, 0.02)] * 20  # a gentle 1 m arc in twenty odometry steps
+    one_by_one = np.zeros((3, 20_000))
+    rng = np.random.default_rng(3)
+    for step in steps:
+        sample_motion(one_by_one, step, NOISE, rng)
+    increment, covariance = (0.0, 0.0, 0.0), np.zeros((3, 3))
+    for step in steps:
+        increment, covariance = accumulate(increment, covariance, step, NOISE)
+    composed = np.zeros((3, 20_000))
+    sample_composite(composed, increment, covariance, np.random.default_rng(4))
+    assert composed.mean(axis=1) == pytest.approx(one_by_one.mean(axis=1), abs=0.01)
+    assert composed.std(axis=1) == pytest.approx(one_by_one.std(axis=1), rel=0.1)
+    # The old way, one step of the whole composite, spreads the heading ~sqrt(20)x wider.
+    as_one = np.zeros((3, 20_000))
+    sample_motion(as_one, increment, NOISE, np.random.default_rng(5))
+    assert as_one[2].std() > 3.0 * one_by_one[2].std()
+    # The runner keeps a lone step exact and cuts long composites into pieces.
+    pending = PendingMotion()
+    pending.add(steps[0], NOISE)
+    assert pending.take() == [(steps[0], None)]
+    for _ in range(100):  # 5 m
+        pending.add(steps[0], NOISE)
+    pieces = pending.take()
+    assert len(pieces) >= 5
+    assert all(piece[1] is not None for piece in pieces)
+    assert pending.take() == []

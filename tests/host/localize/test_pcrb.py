@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from localize_helpers import square_deployment
 
+from beaconnav.geometry.anchors import range_information as anchors_range_information
 from beaconnav.localize.coverage import BeaconTable
 from beaconnav.localize.motion import OdometryNoise
 from beaconnav.localize.pcrb import pcrb, position_bound_m, range_information
@@ -19,6 +20,17 @@ PRIOR = np.diag([1.0, 1.0, 1.0])
 def test_that_four_ranges_from_the_corners_of_a_square_give_sigma_squared_over_two() -> None:
     information = range_information(np.array([2.0, 2.0, 0.0]), [0, 1, 2, 3], BEACONS, 0.01, 0.0)
     assert information[:2, :2] == pytest.approx(np.eye(2) * 2.0 / 0.01**2)
+
+
+def test_that_the_range_information_is_the_geometry_modules_term_in_the_xy_block() -> None:
+    pose = np.array([1.0, 1.5, 0.3])
+    heights = np.array([0.0, 1.5, 0.5, 2.0])
+    information = range_information(pose, [0, 1, 3], BEACONS, 0.02, 0.01, heights)
+    anchors = np.stack([BEACONS.x_m[[0, 1, 3]], BEACONS.y_m[[0, 1, 3]]], axis=1)
+    term = anchors_range_information(pose[:2], anchors, 0.02, 0.01, heights[[0, 1, 3]])[0]
+    assert information[:2, :2] == pytest.approx(term, rel=1e-12)
+    assert not np.any(information[2]) and not np.any(information[:, 2])
+    assert not np.any(range_information(pose, [], BEACONS, 0.02, 0.01))
 
 
 def test_that_a_robot_standing_still_accumulates_information_step_by_step() -> None:

@@ -5,13 +5,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from localize_helpers import ring_deployment_8
+from localize_helpers import ring_deployment_8, world_run
 
 from beaconnav.ingest.events import Event, OdometryEvent, RangeEvent, StatusEvent, TimeoutEvent
-from beaconnav.localize.filter import LocalizerConfig
+from beaconnav.localize.filter import LocalizerConfig, PoseEstimate
 from beaconnav.localize.runner import RunStats, run_localizer
-from beaconnav.localize.synthetic import SyntheticOptions, SyntheticRun, simulate_run
 from beaconnav.protocol import TimeoutReason
+from beaconnav.sim import Kidnap, SimRangeNoise, WorldRun
 
 SQUARE_ROUTE = [(1.0, 1.0), (3.0, 1.0), (3.0, 3.0), (1.0, 3.0), (1.0, 1.0)]
 CONFIG = LocalizerConfig(n_particles=2000)
@@ -21,17 +21,11 @@ def _range(t_s: float, beacon_id: int, range_m: float) -> RangeEvent:
     return RangeEvent(t_s, beacon_id, 0, range_m, 0.0, 2000, 0)
 
 
-def _errors(run: SyntheticRun, estimates: list[object], tick_s: float) -> np.ndarray:
-    errors = []
-    for estimate in estimates:
-        k = round(estimate.t_s / tick_s)  # type: ignore[attr-defined]
-        errors.append(
-            math.hypot(
-                estimate.x_m - run.truth[k, 1],  # type: ignore[attr-defined]
-                estimate.y_m - run.truth[k, 2],  # type: ignore[attr-defined]
-            )
-        )
-    return np.array(errors)
+def _errors(run: WorldRun, estimates: list[PoseEstimate]) -> np.ndarray:
+    truth = run.poses_at([e.t_s for e in estimates])
+    return np.hypot(
+        [e.x_m for e in estimates] - truth[:, 0], [e.y_m for e in estimates] - truth[:, 1]
+    )
 
 
 def test_that_nan_unknown_ids_and_time_going_back_are_counted_not_fatal() -> None:
@@ -59,19 +53,18 @@ def test_that_nan_unknown_ids_and_time_going_back_are_counted_not_fatal() -> Non
     assert stats.ranges_used == 3
     assert stats.timeouts_without_evidence == {"RADIO_TX_FAILED": 1}
     assert stats.timeouts_used == 0
-    assert len(estimates) == stats.updates == 2
+    assert len(estimates) == stats.updates == 3  # one update per range arrival time
     assert all(math.isfinite(e.x_m) and math.isfinite(e.y_m) for e in estimates)
     assert "unknown beacon ids 99 (1x)" in stats.summary()
 
 
 def test_that_an_unknown_start_is_found_by_lateration_and_tracked() -> None:
     deployment = ring_deployment_8()
-    options = SyntheticOptions()
-    run = simulate_run(deployment, SQUARE_ROUTE, options, np.random.default_rng(2))
+    run = world_run(deployment, SQUARE_ROUTE, seed=2)
     stats = RunStats()
-    estimates = list(run_localizer(run.events, deployment, config=CONFIG, seed=3, stats=stats))
+    estimates = list(run_localizer(run.events(), deployment, config=CONFIG, seed=3, stats=stats))
     assert stats.initialisations["lateration"] == 1
-    errors = _errors(run, estimates, options.tick_s)
+    errors = _errors(run, estimates)
     times = np.array([e.t_s for e in estimates])
     # Lateration gives the position at once; the heading needs a few seconds of driving.
     settled = errors[times > 5.0]
@@ -81,34 +74,36 @@ def test_that_an_unknown_start_is_found_by_lateration_and_tracked() -> None:
 
 def test_that_a_dead_beacon_is_presumed_dead_and_tracking_survives() -> None:
     deployment = ring_deployment_8()
-    options = SyntheticOptions(dead_beacons=(3,))
-    run = simulate_run(deployment, SQUARE_ROUTE, options, np.random.default_rng(4))
+    run = world_run(deployment, SQUARE_ROUTE, seed=4, ranges=SimRangeNoise(dead_beacons=(3,)))
     stats = RunStats()
-    start = tuple(run.truth[0, 1:])
+    start = tuple(run.true_poses[0])
     estimates = list(
         run_localizer(
-            run.events, deployment, config=CONFIG, seed=5, stats=stats, initial_pose=start
+            run.events(), deployment, config=CONFIG, seed=5, stats=stats, initial_pose=start
         )
     )
     assert stats.presumed_dead == {3}
     assert stats.dead_beacon_timeouts_ignored[3] > 0
-    assert _errors(run, estimates, options.tick_s).max() < 0.05
+    assert _errors(run, estimates).max() < 0.05
 
 
 def test_that_a_kidnapped_robot_is_found_again() -> None:
     deployment = ring_deployment_8()
-    options = SyntheticOptions(kidnap_at_s=8.0, kidnap_offset_m=(0.0, 2.0))
-    run = simulate_run(deployment, SQUARE_ROUTE, options, np.random.default_rng(6))
+    run = world_run(deployment, SQUARE_ROUTE, seed=6, kidnap=Kidnap(at_s=8.0, offset_m=(0.0, 2.0)))
     stats = RunStats()
-    start = tuple(run.truth[0, 1:])
+    start = tuple(run.true_poses[0])
     estimates = list(
         run_localizer(
-            run.events, deployment, config=CONFIG, seed=7, stats=stats, initial_pose=start
+            run.events(), deployment, config=CONFIG, seed=7, stats=stats, initial_pose=start
         )
     )
     times = np.array([e.t_s for e in estimates])
-    errors = _errors(run, estimates, options.tick_s)
-    assert errors[times < 8.0].max() < 0.05
+    errors = _errors(run, estimates)
+    before = errors[times < 8.0]
+    # Tracked before the kidnap: the largest error (5.2 cm) is where the robot stops at (3, 1)
+    # and turns on the spot at 90 deg/s; elsewhere a few range sigmas.
+    assert before.max() < 0.06
+    assert np.percentile(before, 95) < 0.02
     assert errors[(times > 8.0) & (times < 9.0)].max() > 1.0  # it really was lost
     assert stats.injected_particles > 0
     found = errors[times > 13.0]  # found again within 5 s

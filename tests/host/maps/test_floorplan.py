@@ -72,3 +72,33 @@ def test_that_diagonally_touching_free_cells_are_not_a_mounting_point() -> None:
 def test_that_a_text_map_rejects_ragged_lines() -> None:
     with pytest.raises(ValueError, match="equally long"):
         floor_plan_from_text("...\n..")
+
+
+def test_that_the_known_bounds_crop_unknown_padding_with_a_margin() -> None:
+    from beaconnav.maps.floorplan import floor_plan_from_text
+
+    plan = floor_plan_from_text(
+        """
+        ??????????
+        ??####????
+        ??#..#????
+        ??####????
+        ??????????
+        """,
+        resolution_m=1.0,
+    )
+    assert plan.known_bounds(0.0) == (2.0, 1.0, 6.0, 4.0)
+    assert plan.known_bounds(0.5) == (1.5, 0.5, 6.5, 4.5)
+    assert plan.known_bounds(10.0) == plan.bounds
+
+
+def test_that_a_picture_shows_the_known_area_and_everything_drawn() -> None:
+    import numpy as np
+
+    from beaconnav.maps.floorplan import floor_plan_from_text
+    from beaconnav.placement.render import _view
+
+    plan = floor_plan_from_text("??????????\n??####????\n??#..#????\n??####????", resolution_m=1.0)
+    assert _view(plan, None, None, [], margin_m=0.0) == (2.0, 0.0, 6.0, 3.0)
+    route = np.array([[3.5, 1.5], [8.5, 1.5]])
+    assert _view(plan, route, None, [(1.0, 1.0, 0.0)], margin_m=0.0) == (1.0, 0.0, 8.5, 3.0)

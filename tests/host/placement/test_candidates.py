@@ -100,3 +100,36 @@ def test_that_a_thin_wall_end_in_a_plain_map_faces_both_rooms(tmp_path: Path) ->
     # Only the heading straight down the wall (270) faces it.
     assert 270.0 not in candidates.theta_deg.tolist()
     assert candidates.k == 15
+
+
+def test_that_noise_specks_and_unknown_edges_hold_no_mounting_point() -> None:
+    from beaconnav.maps.floorplan import floor_plan_from_text
+    from beaconnav.placement.candidates import corner_candidates
+
+    plan = floor_plan_from_text(
+        """
+        ##########
+        #........?
+        #...#....?
+        #........?
+        ##########
+        """,
+        resolution_m=0.1,
+    )
+    kept = {(round(x, 6), round(y, 6)) for x, y in corner_candidates(plan).location_xy}
+    every = {(round(x, 6), round(y, 6)) for x, y in corner_candidates(plan, 16, 0.0).location_xy}
+    speck = {(0.4, 0.2), (0.5, 0.2), (0.4, 0.3), (0.5, 0.3)}  # the one-cell blob's vertices
+    assert speck <= every and not speck & kept
+    assert (0.1, 0.1) in kept and (0.1, 0.4) in kept  # the room's inside corners
+    unknown_bounded = floor_plan_from_text(
+        """
+        ??????
+        ?....?
+        ?..???
+        ?....?
+        ??????
+        """,
+        resolution_m=0.1,
+    )
+    assert unknown_bounded.corner_xy.size > 0
+    assert corner_candidates(unknown_bounded).k == 0  # no wall was seen: nothing to mount on

@@ -10,9 +10,10 @@ import pytest
 
 from beaconnav.errors import BeaconnavError
 from beaconnav.placement.exact import enumerate_optimum, milp_optimum, solve_exact
-from beaconnav.placement.problem import PlacementProblem, random_problem
+from beaconnav.placement.problem import PlacementProblem
 from beaconnav.placement.search import solve
 from beaconnav.placement.search.compiled import compile_problem
+from tests.host.placement.support import random_problem
 from tests.host.placement.test_search_support import make_random_problem
 
 

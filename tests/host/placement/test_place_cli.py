@@ -54,13 +54,17 @@ def test_that_place_then_evaluate_agree_on_the_office(
             "--deployment",
             str(tmp_path / "deployment.yaml"),
             "--json",
+            "--json-out",
+            str(tmp_path / "classes.json"),
             "--png",
             str(tmp_path / "classes.png"),
         ]
     )
     assert status == 0
     report = json.loads(capsys.readouterr().out)
-    assert list(report) == ["utility", "path_length_m", "class_fractions"]
+    assert json.loads((tmp_path / "classes.json").read_text()) == report
+    assert list(report) == ["utility", "path_length_m", "class_fractions", "route", "faults"]
+    assert [entry["beacon_id"] for entry in report["faults"]["single_beacon"]] == [1, 2, 3, 4]
     assert list(report["class_fractions"]) == ["0", "1", "2", "well_heard", "well_seen"]
     assert sum(report["class_fractions"].values()) == pytest.approx(1.0)
     assert report["utility"] == pytest.approx(deployment.score["utility"], rel=1e-12)
@@ -69,7 +73,19 @@ def test_that_place_then_evaluate_agree_on_the_office(
 
 
 def test_that_the_exact_placement_carries_its_bound_and_beats_greedy(tmp_path: Path) -> None:
-    assert place(tmp_path, "--beacons", "3", "--algorithm", "exact", out="exact.yaml") == 0
+    assert (
+        place(
+            tmp_path,
+            "--beacons",
+            "3",
+            "--algorithm",
+            "exact",
+            "--objective",
+            "paper",
+            out="exact.yaml",
+        )
+        == 0
+    )
     assert place(tmp_path, "--beacons", "3", "--algorithm", "gh", out="gh.yaml") == 0
     exact = load_deployment(tmp_path / "exact.yaml").score
     greedy = load_deployment(tmp_path / "gh.yaml").score
@@ -281,3 +297,154 @@ def test_that_placing_more_beacons_than_a_board_schedules_warns_in_one_line(
         "CONFIG schedule"
     ]
     assert len(load_deployment(tmp_path / "deployment.yaml").beacons) == 9
+
+
+def test_that_the_default_objective_is_the_route_and_meets_the_blind_limit(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert place(tmp_path, "--beacons", "3", "--max-blind-m", "8", "--seed", "2") == 0
+    score = load_deployment(tmp_path / "deployment.yaml").score
+    assert score is not None and score["objective"] == "route"
+    route = score["route"]
+    assert route["longest_blind_m"] <= 8.0 and route["max_blind_m"] == 8.0
+    assert 0 < route["mean_m"] <= route["worst_m"]
+    assert "predicted worst error" in capsys.readouterr().out
+
+
+def test_that_a_paper_algorithm_is_refused_for_the_route_objective(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    status = place(tmp_path, "--beacons", "2", "--algorithm", "gh", "--objective", "route")
+    error = capsys.readouterr().err
+    assert status == 1 and error.count("\n") == 1 and "--objective paper" in error
+    assert not (tmp_path / "deployment.yaml").exists()
+
+
+def test_that_an_impossible_blind_limit_is_proven_and_refused_by_exact(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    status = place(tmp_path, "--beacons", "1", "--algorithm", "exact", "--max-blind-m", "0.5")
+    error = capsys.readouterr().err
+    assert status == 1 and "no placement of 1 beacon" in error
+    assert not (tmp_path / "deployment.yaml").exists()
+
+
+def test_that_robust_placement_keeps_the_blind_limit_with_any_beacon_dead(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert place(tmp_path, "--beacons", "4", "--robust", "1", "--max-blind-m", "10") == 0
+    capsys.readouterr()
+    status = main(
+        [
+            "evaluate",
+            "--map",
+            MAP,
+            "--path",
+            ROUTE,
+            "--deployment",
+            str(tmp_path / "deployment.yaml"),
+            "--json",
+        ]
+    )
+    assert status == 0
+    faults = json.loads(capsys.readouterr().out)["faults"]
+    assert len(faults["single_beacon"]) == 4
+    assert faults["summary"]["longest_blind_m"]["worst"] <= 10.0
+
+
+def test_that_robust_needs_fewer_dead_beacons_than_beacons(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert place(tmp_path, "--beacons", "2", "--robust", "2") == 1
+    assert "--robust 2" in capsys.readouterr().err
+
+
+def test_that_no_two_beacons_are_closer_than_the_minimum_spacing(tmp_path: Path) -> None:
+    assert place(tmp_path, "--beacons", "6", "--min-spacing-m", "1.5", "--seed", "4") == 0
+    beacons = load_deployment(tmp_path / "deployment.yaml").beacons
+    for i, a in enumerate(beacons):
+        for b in beacons[i + 1 :]:
+            assert ((a.x - b.x) ** 2 + (a.y - b.y) ** 2) ** 0.5 >= 1.5
+
+
+ROOM = """\
+format: beaconnav-floorplan
+version: 1
+resolution_m: 0.1
+walls:
+  - [[0, 0], [8, 0], [8, 5], [0, 5], [0, 0]]
+free:
+  - [[0, 0], [8, 0], [8, 5], [0, 5]]
+"""
+ROOM_ROUTE = "waypoints:\n  - {x: 1.0, y: 1.0}\n  - {x: 7.0, y: 1.0}\n  - {x: 7.0, y: 4.0}\n"
+ROOM_CANDIDATES = "mounting_points:\n" + "".join(
+    f"  - {{x: {x}, y: {y}}}\n" for x, y in ((0.1, 0.1), (4, 0.1), (7.9, 0.1), (0.1, 4.9),
+                                            (4, 4.9), (7.9, 4.9), (0.1, 2.5), (7.9, 2.5))
+)  # fmt: skip
+
+
+def place_in_room(tmp_path: Path, *extra: str) -> int:
+    (tmp_path / "room.yaml").write_text(ROOM)
+    (tmp_path / "route.yaml").write_text(ROOM_ROUTE)
+    (tmp_path / "candidates.yaml").write_text(ROOM_CANDIDATES)
+    return main(
+        [
+            "place",
+            "--map",
+            str(tmp_path / "room.yaml"),
+            "--path",
+            str(tmp_path / "route.yaml"),
+            "--candidates",
+            str(tmp_path / "candidates.yaml"),
+            "--coverage",
+            "disc",
+            "--max-range-m",
+            "6",
+            "--beacons",
+            "3",
+            "--no-progress",
+            "--out",
+            str(tmp_path / "placed.yaml"),
+            *extra,
+        ]
+    )
+
+
+def test_that_place_starts_from_a_lattice_and_weighs_the_flip_risk(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert place_in_room(tmp_path, "--start", "lattice", "--flip-weight-m", "0.05") == 0
+    score = load_deployment(tmp_path / "placed.yaml").score
+    assert score is not None and score["start"] == "lattice"
+    share = score["route"]["flip_risk_share"]
+    assert score["route"]["flip_weight_m"] == 0.05 and 0.0 <= share <= 1.0
+    assert f"{100 * share:.1f} % of the route at flip risk" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (
+            ("--flip-weight-m", "0.1", "--objective", "paper"),
+            "--flip-weight-m is a term of the route",
+        ),
+        (("--flip-weight-m", "-1"), "--flip-weight-m must be a number >= 0"),
+        (("--start", "lattice", "--objective", "paper", "--algorithm", "gh"), "--start lattice"),
+        (("--start", "lattice", "--region-m", "4"), "--start lattice starts one search"),
+    ],
+)
+def test_that_the_resilience_and_lattice_options_refuse_what_they_cannot_do(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], extra: tuple[str, ...], message: str
+) -> None:
+    assert place_in_room(tmp_path, *extra) == 1
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "placed.yaml").exists()
+
+
+def test_that_the_one_floor_search_options_are_refused_with_a_site(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["place", "--site", str(tmp_path / "site.yaml"), "--out", str(tmp_path / "out")]
+    assert main([*argv, "--start", "lattice"]) == 1
+    assert "options of one floor's search, not of --site" in capsys.readouterr().err

@@ -6,12 +6,11 @@ import numpy as np
 import pytest
 import shapely
 
+from beaconnav.deployment import CLASS_NAMES
 from beaconnav.placement.problem import (
-    CLASS_NAMES,
     PlacementProblem,
     class_fractions,
     in_closed_hull,
-    random_problem,
 )
 
 UTILITY = np.array([0.0, 1.0, 2.0, 3.0, 5.0])
@@ -153,11 +152,3 @@ def test_that_the_hull_test_agrees_with_shapely_on_random_point_sets() -> None:
             continue  # too close to the boundary for a floating-point comparison
         assert ours[m] == expected, (m, chosen, points[m])
     assert 50 < ours.sum() < 350  # both outcomes are exercised
-
-
-def test_that_random_problems_are_reproducible_and_have_overlaps() -> None:
-    a, b = random_problem(3, 40, 200), random_problem(3, 40, 200)
-    assert np.array_equal(a.covers, b.covers) and np.array_equal(a.sample_xy, b.sample_xy)
-    assert not np.array_equal(a.covers, random_problem(4, 40, 200).covers)
-    assert a.k == 40 and a.s == 200 and a.covers.sum(axis=0).max() >= 3
-    assert np.unique(a.candidate_location).size == 10

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from beaconnav.errors import BeaconnavError
-from beaconnav.placement.problem import random_problem
 from beaconnav.placement.search import ALGORITHMS, solve
 from beaconnav.placement.search.paper import budget
+from tests.host.placement.support import random_problem
 from tests.host.placement.test_search_support import make_random_problem
 
 FAST = [a for a in ALGORITHMS if a != "bf"]

@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from beaconnav.placement.problem import PlacementProblem, random_problem
+from beaconnav.placement.problem import PlacementProblem
 from beaconnav.placement.search.compiled import compile_problem
 from beaconnav.placement.search.delta import SwapState
 from beaconnav.placement.search.paper import random_placement
+from tests.host.placement.support import random_problem
 from tests.host.placement.test_search_support import make_random_problem, point_in_hull_lp
 
 

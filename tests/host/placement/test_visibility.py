@@ -1,4 +1,4 @@
-"""Line of sight against walls, and beacons behind walls."""
+"""Placement honours walls: beacons behind walls are not heard, corner beacons are."""
 
 from __future__ import annotations
 
@@ -7,23 +7,8 @@ import numpy as np
 from beaconnav.deployment import CoverageModel
 from beaconnav.maps.floorplan import floor_plan_from_text
 from beaconnav.maps.paths import PathSpec, Waypoint
+from beaconnav.placement.build import build_problem
 from beaconnav.placement.candidates import Candidates
-from beaconnav.placement.problem import build_problem
-from beaconnav.placement.visibility import line_of_sight
-
-WALL = np.array([[1.0, -1.0, 1.0, 1.0]])  # x = 1 from y = -1 to 1
-
-
-def test_that_a_sight_line_crossing_a_wall_is_blocked() -> None:
-    points = np.array([[2.0, 0.0], [0.5, 0.0], [2.0, 3.0]])
-    assert line_of_sight(np.array([0.0, 0.0]), points, WALL).tolist() == [False, True, True]
-
-
-def test_that_touching_a_wall_end_blocks_but_grazing_along_it_does_not() -> None:
-    through_end = np.array([[2.0, 2.0]])  # the line from (0, 0) passes (1, 1)
-    assert line_of_sight(np.array([0.0, 0.0]), through_end, WALL).tolist() == [False]
-    along = np.array([[1.0, 3.0]])  # collinear with the wall, beyond its end
-    assert line_of_sight(np.array([1.0, 2.0]), along, WALL).tolist() == [True]
 
 
 def one_beacon(x: float, y: float, theta_deg: float) -> Candidates:

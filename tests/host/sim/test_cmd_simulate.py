@@ -10,6 +10,7 @@ import pytest
 
 from beaconnav.cli import main
 from beaconnav.ingest import RangeEvent, ReplaySource
+from beaconnav.protocol.constants import TIMING_MIN_CYCLE_US, TIMING_SLOT_MIN_US
 
 
 def _args(room: dict[str, Path], out: Path, truth: Path, *extra: str) -> list[str]:
@@ -160,10 +161,13 @@ def test_that_a_short_slot_is_stretched_and_says_so(
     room: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "run.bin"
-    assert main(_args(room, out, tmp_path / "t.jsonl", "--slot-us", "5000")) == 0
-    assert "stretched to 30862 us" in capsys.readouterr().err
+    slot = str(TIMING_SLOT_MIN_US)
+    assert main(_args(room, out, tmp_path / "t.jsonl", "--slot-us", slot)) == 0
+    assert f"stretched to {TIMING_MIN_CYCLE_US} us" in capsys.readouterr().err
     pings = [e for e in ReplaySource(out) if isinstance(e, RangeEvent)]
-    gaps_us = {round((b.t_s - a.t_s) * 1e6) % 30862 for a, b in itertools.pairwise(pings)}
+    gaps_us = {
+        round((b.t_s - a.t_s) * 1e6) % TIMING_MIN_CYCLE_US for a, b in itertools.pairwise(pings)
+    }
     assert gaps_us == {0}
 
 

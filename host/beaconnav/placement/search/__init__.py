@@ -12,14 +12,17 @@
 ``best``    ours: randomised greedy starts + best-improvement swaps + a kick, all with the
             delta evaluator (:mod:`.local`); no bound (use ``exact`` for one)
 ``exact``   certified optimum (:mod:`beaconnav.placement.exact`): enumeration for n ≤ 3,
-            MILP (HiGHS) otherwise; with a time limit, the best found plus a proven bound
+            MILP (HiGHS) otherwise, warm-started from ``best``'s placement (same seed), so
+            never worse than ``best``; with a time limit (``best`` gets at most half), the
+            best found plus a proven bound
 ==========  ==================================================================================
 
 The paper's algorithms call ``problem.evaluate`` (the plain objective), as the paper did; they
 are the baselines. A time limit stops every algorithm: the paper's five at the first evaluation
 after the deadline, returning the best placement evaluated so far (GH's partial placement
 filled up with random poses at unused mounting points) with ``timed_out`` set.
-Every algorithm respects one beacon per mounting point, and every
+Every algorithm respects one beacon per mounting point and the mounting points' conflict
+matrix (``--min-spacing-m``, :mod:`beaconnav.placement.spacing`), and every
 :class:`Solution` carries its utility and, where one is known, an upper bound and the gap.
 """
 
@@ -32,7 +35,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from beaconnav._types import BoolArray
 from beaconnav.errors import BeaconnavError
+from beaconnav.placement.resilience import FlipRisk
+from beaconnav.placement.route_model import RouteProblem, score_placement
 from beaconnav.placement.search.compiled import (
     CompiledProblem,
     PlacementProblemLike,
@@ -41,12 +47,26 @@ from beaconnav.placement.search.compiled import (
 )
 from beaconnav.placement.search.local import LocalSearchSettings, local_search
 from beaconnav.placement.search.paper import PAPER_ALGORITHMS, OutOfTime, random_placement
+from beaconnav.placement.search.route import fill_placement, route_search
+from beaconnav.placement.spacing import packing, same_point_conflicts
 
 log = logging.getLogger(__name__)
 
 ALGORITHMS: tuple[str, ...] = ("hc", "sa", "cd", "gh", "bf", "exact", "best")
+#: ``best`` gives the blind-stretch MILP at most this long to find its feasible start.
+BEST_MILP_S = 10.0
+#: The algorithms that search the route objective (``--objective route``).
+ROUTE_ALGORITHMS: tuple[str, ...] = ("best", "exact")
 
-__all__ = ["ALGORITHMS", "Solution", "compile_problem", "solve"]
+__all__ = [
+    "ALGORITHMS",
+    "ROUTE_ALGORITHMS",
+    "RouteSolution",
+    "Solution",
+    "compile_problem",
+    "solve",
+    "solve_route",
+]
 
 
 @dataclass
@@ -88,17 +108,38 @@ def solve(
     seed: int = 0,
     time_limit_s: float | None = None,
     progress: Callable[[float], None] | None = None,
+    starts: list[list[int]] | None = None,
+    conflict: BoolArray | None = None,
 ) -> Solution:
-    """Place ``n_beacons`` beacons on ``problem`` with ``algorithm`` (see module docstring)."""
+    """Place ``n_beacons`` beacons on ``problem`` with ``algorithm`` (see module docstring).
+
+    ``starts`` (``best`` and ``exact`` only): placements the local search improves first, e.g.
+    a lattice layout snapped to the candidates (``place --start lattice``).
+    ``conflict`` (L, L): mounting points that may not both hold a beacon
+    (:func:`beaconnav.placement.spacing.spacing_conflicts`; default: the same point only).
+    Every algorithm keeps it."""
     check_request(problem, n_beacons, algorithm)
+    if starts and algorithm in PAPER_ALGORITHMS:
+        raise BeaconnavError(
+            f"the paper's algorithm {algorithm} starts as the paper says: a start placement "
+            "needs best or exact"
+        )
     started = time.perf_counter()
     rng = np.random.default_rng(seed)
+    location = np.asarray(problem.candidate_location, dtype=np.int64)
+    if conflict is None:
+        conflict = same_point_conflicts(location)
+    room = packing(location, conflict, enough=n_beacons)
+    if room < n_beacons:
+        raise BeaconnavError(
+            f"cannot place {n_beacons} beacons: at the minimum spacing a packing of the "
+            f"candidates' mounting points finds room for only {room} (lower --min-spacing-m)"
+        )
     if algorithm in PAPER_ALGORITHMS:
         deadline = None if time_limit_s is None else started + time_limit_s
-        location = np.asarray(problem.candidate_location)
         algorithm_fn = PAPER_ALGORITHMS[algorithm]
         try:
-            run = algorithm_fn(problem, n_beacons, rng, progress, deadline)
+            run = algorithm_fn(problem, n_beacons, rng, progress, deadline, conflict)
         except OutOfTime as stop:
             run = stop.budgeted
         timed_out = run.out_of_time
@@ -106,10 +147,15 @@ def solve(
         if not chosen and not timed_out:
             # T = (k − n)·n can be 0: every pose is needed, nothing to search
             run.deadline = None
-            run(random_placement(n_beacons, location, rng))
+            run(fill_placement([], location, conflict, n_beacons))
             chosen = list(run.best)
         if len(chosen) < n_beacons:  # cut short before a full placement was evaluated
-            chosen += random_placement(n_beacons - len(chosen), location, rng, avoid=chosen)
+            try:
+                chosen += random_placement(
+                    n_beacons - len(chosen), location, rng, avoid=chosen, conflict=conflict
+                )
+            except ValueError:  # the random draws boxed themselves in: lowest index first
+                chosen = fill_placement(chosen, location, conflict, n_beacons)
         if timed_out:
             log.warning(
                 "%s stopped at the time limit (%.3g s) after %d evaluations; "
@@ -129,10 +175,10 @@ def solve(
             evaluations=run.count,
             timed_out=timed_out,
         )
-    cp = compile_problem(problem)
+    cp = compile_problem(problem, conflict=conflict)
     if algorithm == "best":
-        return _best(problem, cp, n_beacons, rng, time_limit_s, progress, started)
-    return _exact(problem, cp, n_beacons, rng, time_limit_s, progress, started)
+        return _best(problem, cp, n_beacons, rng, time_limit_s, progress, started, starts)
+    return _exact(problem, cp, n_beacons, rng, time_limit_s, progress, started, starts)
 
 
 def _best(
@@ -143,9 +189,12 @@ def _best(
     time_limit_s: float | None,
     progress: Callable[[float], None] | None,
     started: float,
+    starts: list[list[int]] | None = None,
 ) -> Solution:
     deadline = None if time_limit_s is None else started + time_limit_s
-    chosen, _, evaluations = local_search(cp, n, rng, LocalSearchSettings(), deadline, progress)
+    chosen, _, evaluations = local_search(
+        cp, n, rng, LocalSearchSettings(), deadline, progress, starts
+    )
     return Solution(
         chosen=chosen,
         utility=float(problem.evaluate(chosen)),
@@ -165,13 +214,20 @@ def _exact(
     time_limit_s: float | None,
     progress: Callable[[float], None] | None,
     started: float,
+    starts: list[list[int]] | None = None,
 ) -> Solution:
     from beaconnav.placement.exact import relative_gap, solve_exact
 
     incumbent: list[int] | None = None
     evaluations = 0
-    if n > 3:  # a good start makes the MILP's incumbent (and a timed-out answer) good
-        incumbent, _, evaluations = local_search(cp, n, rng, LocalSearchSettings(max_starts=8))
+    if n > 3 or starts:
+        # Warm start: exactly what ``best`` finds with the same seed (the same settings and
+        # random stream), so ``exact`` never returns less than ``best`` does. With a time
+        # limit, ``best`` gets at most half of it and the MILP the rest.
+        deadline = None if time_limit_s is None else started + 0.5 * time_limit_s
+        incumbent, _, evaluations = local_search(
+            cp, n, rng, LocalSearchSettings(), deadline, starts=starts
+        )
     remaining = (
         None if time_limit_s is None else max(0.05, time_limit_s - (time.perf_counter() - started))
     )
@@ -191,4 +247,123 @@ def _exact(
         algorithm="exact",
         runtime_s=time.perf_counter() - started,
         evaluations=evaluations + result.evaluations,
+    )
+
+
+@dataclass
+class RouteSolution:
+    """A placement for the localisation-aware objective (:mod:`beaconnav.placement.route_model`)."""
+
+    chosen: list[int]
+    worst_m: float
+    mean_m: float
+    longest_blind_m: float
+    algorithm: str
+    runtime_s: float
+    evaluations: int
+    #: ``--max-blind-m``: the smallest longest blind stretch any placement can reach, when the
+    #: MILP proved it (``exact``), and whether the returned placement meets the constraint.
+    min_blind_bound_m: float | None = None
+    meets_max_blind: bool = True
+    #: The share of the route at flip risk (:mod:`beaconnav.placement.resilience`), when a
+    #: ``FlipRisk`` was given.
+    flip_share: float | None = None
+
+
+def solve_route(
+    problem: PlacementProblemLike,
+    rp: RouteProblem,
+    n_beacons: int,
+    algorithm: str = "best",
+    seed: int = 0,
+    max_blind_m: float | None = None,
+    conflict: BoolArray | None = None,
+    time_limit_s: float | None = None,
+    progress: Callable[[float], None] | None = None,
+    robust: int = 0,
+    starts: list[list[int]] | None = None,
+    flip: FlipRisk | None = None,
+    flip_weight_m: float = 0.0,
+) -> RouteSolution:
+    """Place ``n_beacons`` for the route objective (:mod:`.route`'s local search).
+
+    With ``max_blind_m``, the blind-stretch MILP (:mod:`beaconnav.placement.blind`, with
+    ``robust`` dead beacons) first finds a placement that meets it, which the search starts
+    from and never gives up, or proves that none exists (BeaconnavError); ``exact`` gives the
+    MILP all the time it needs (or the time limit), ``best`` at most ``BEST_MILP_S``.
+
+    ``starts``: further placements the search improves first (a lattice layout).
+    ``flip`` with ``flip_weight_m`` > 0: the noise-resilience term joins the key
+    (:mod:`.resilient`: worst error + W x flip-risk share), searched from the route optimum."""
+    if algorithm not in ROUTE_ALGORITHMS:
+        raise BeaconnavError(
+            f"--objective route is searched with {' or '.join(ROUTE_ALGORITHMS)}, not "
+            f"{algorithm!r} (the paper's algorithms need --objective paper)"
+        )
+    check_request(problem, n_beacons, "best")
+    started = time.perf_counter()
+    deadline = None if time_limit_s is None else started + time_limit_s
+    location = np.asarray(problem.candidate_location, dtype=np.int64)
+    if conflict is None:
+        conflict = same_point_conflicts(location)
+    rng = np.random.default_rng(seed)
+    given = [list(start) for start in (starts or [])]
+    starts = []
+    bound: float | None = None
+    if max_blind_m is not None:
+        from beaconnav.placement.blind import solve_blind
+
+        # exact: as long as it takes (or the time limit); best: a bounded share of the time.
+        remaining = None if deadline is None else max(0.05, deadline - time.perf_counter())
+        if algorithm == "best":
+            remaining = min(remaining or BEST_MILP_S, BEST_MILP_S)
+        feasible = solve_blind(rp, location, conflict, n_beacons, max_blind_m, remaining, robust)
+        bound = feasible.min_blind_bound_m
+        if feasible.proven_infeasible:
+            plural = "beacon" if n_beacons == 1 else "beacons"
+            raise BeaconnavError(
+                f"--max-blind-m {max_blind_m:g}: no placement of {n_beacons} {plural} leaves "
+                "every stretch of the route that short without a range (proven by the MILP); "
+                "allow a longer stretch or more beacons"
+            )
+        if feasible.chosen is not None:
+            starts.append(feasible.chosen)
+    starts += given
+    chosen, key, evaluations = route_search(
+        rp,
+        location,
+        conflict,
+        n_beacons,
+        rng,
+        max_blind_m=max_blind_m,
+        deadline=deadline,
+        progress=progress,
+        starts=starts,
+        robust=robust,
+    )
+    if len(chosen) < n_beacons:  # fewer useful poses than beacons: the rest anywhere free
+        chosen = fill_placement(chosen, location, conflict, n_beacons)
+    flip_share: float | None = None
+    if flip is not None and flip_weight_m > 0:
+        from beaconnav.placement.search.resilient import resilient_descent
+
+        resilient = resilient_descent(
+            rp, chosen, location, conflict, flip, flip_weight_m, max_blind_m, robust, deadline
+        )
+        chosen, key, flip_share = resilient.chosen, resilient.key, resilient.flip_share
+        evaluations += resilient.evaluations
+    elif flip is not None:
+        flip_share = flip.share(chosen)
+    score = score_placement(rp, chosen)
+    return RouteSolution(
+        chosen=chosen,
+        worst_m=score.worst_m,
+        mean_m=score.mean_m,
+        longest_blind_m=score.longest_blind_m,
+        algorithm=algorithm,
+        runtime_s=time.perf_counter() - started,
+        evaluations=evaluations,
+        min_blind_bound_m=bound,
+        meets_max_blind=key[0] <= 1e-9,
+        flip_share=flip_share,
     )

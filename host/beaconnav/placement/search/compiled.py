@@ -27,9 +27,11 @@ from typing import Any, Protocol
 
 import numpy as np
 import scipy.sparse
-from numpy.typing import NDArray
 
+from beaconnav._types import BoolArray, FloatArray, IntArray, UInt64Array
+from beaconnav.deployment import CoverageClass
 from beaconnav.errors import BeaconnavError
+from beaconnav.placement.spacing import same_point_conflicts
 
 #: Directions from a sample closer than this (radians) count as the same direction; a sample
 #: exactly on the segment between two beacons (directions π apart) is inside their hull.
@@ -37,24 +39,22 @@ ANGLE_TOLERANCE_RAD = 1e-9
 #: A candidate closer than this to a sample sits on it and lies in every half-plane through it.
 SAME_POINT_TOLERANCE_M = 1e-9
 
-CLASS_0, CLASS_1, CLASS_2, CLASS_WELL_HEARD, CLASS_WELL_SEEN = 0, 1, 2, 3, 4
-
 
 class PlacementProblemLike(Protocol):
     """What search reads from ``beaconnav.placement.problem.PlacementProblem``."""
 
     @property
-    def candidate_xy(self) -> NDArray[np.float64]: ...
+    def candidate_xy(self) -> FloatArray: ...
     @property
-    def covers(self) -> NDArray[np.bool_]: ...
+    def covers(self) -> BoolArray: ...
     @property
-    def sample_xy(self) -> NDArray[np.float64]: ...
+    def sample_xy(self) -> FloatArray: ...
     @property
-    def sample_weight(self) -> NDArray[np.float64]: ...
+    def sample_weight(self) -> FloatArray: ...
     @property
-    def utility(self) -> NDArray[np.float64]: ...
+    def utility(self) -> FloatArray: ...
     @property
-    def candidate_location(self) -> NDArray[np.int64]: ...
+    def candidate_location(self) -> IntArray: ...
 
     def evaluate(self, chosen: Sequence[int]) -> float: ...
 
@@ -65,21 +65,24 @@ class CompiledProblem:
 
     n_candidates: int
     n_words: int  # uint64 words per candidate bitmask
-    covers: NDArray[np.bool_]  # (k, s') candidate i covers merged sample j
-    covers_f: NDArray[np.float64]  # same as float, for matrix products
+    covers: BoolArray  # (k, s') candidate i covers merged sample j
+    covers_f: FloatArray  # same as float, for matrix products
     covers_csr: Any  # scipy.sparse CSR (k, s') float: sparse products avoid BLAS threading cost
-    weight: NDArray[np.float64]  # (s',) summed w(x)·ds of the merged samples
-    utility: NDArray[np.float64]  # (5,)
-    location: NDArray[np.int64]  # (k,) mounting point id per candidate
-    never_seen: NDArray[np.bool_]  # (s',) no placement can make this sample well-seen
-    row_sample: NDArray[np.int64]  # (m,) merged sample of each half-plane row, sorted
-    row_bits: NDArray[np.uint64]  # (m, n_words) candidates in the row's half-plane
-    row_bits_t: NDArray[np.uint64]  # (n_words, m) the same, word-major
-    row_members_t: NDArray[np.bool_]  # (k, m) candidate i lies in row h
-    row_start: NDArray[np.int64]  # (s'+1,) rows of sample j are row_start[j]:row_start[j+1]
-    cover_start: NDArray[np.int64]  # (s'+1,) covering candidates of j: cover_index[start:end]
-    cover_index: NDArray[np.int64]  # (nnz,) candidate ids, grouped by merged sample
+    weight: FloatArray  # (s',) summed w(x)·ds of the merged samples
+    utility: FloatArray  # (5,)
+    location: IntArray  # (k,) mounting point id per candidate
+    never_seen: BoolArray  # (s',) no placement can make this sample well-seen
+    row_sample: IntArray  # (m,) merged sample of each half-plane row, sorted
+    row_bits: UInt64Array  # (m, n_words) candidates in the row's half-plane
+    row_bits_t: UInt64Array  # (n_words, m) the same, word-major
+    row_members_t: BoolArray  # (k, m) candidate i lies in row h
+    row_start: IntArray  # (s'+1,) rows of sample j are row_start[j]:row_start[j+1]
+    cover_start: IntArray  # (s'+1,) covering candidates of j: cover_index[start:end]
+    cover_index: IntArray  # (nnz,) candidate ids, grouped by merged sample
     n_original_samples: int
+    #: (L, L) mounting points that may not both hold a beacon (:mod:`..spacing`); the
+    #: diagonal alone is "one beacon per mounting point".
+    conflict: BoolArray
 
     @property
     def n_samples(self) -> int:
@@ -93,38 +96,38 @@ class CompiledProblem:
         """The objective for one placement (same value as ``problem.evaluate``)."""
         return float(self.utilities_of(np.asarray([list(chosen)], dtype=np.int64))[0])
 
-    def utilities_of(self, chosen_sets: NDArray[np.int64]) -> NDArray[np.float64]:
+    def utilities_of(self, chosen_sets: IntArray) -> FloatArray:
         """The objective for a batch of placements, shape (b, n) -> (b,)."""
         counts = self.covers[chosen_sets].sum(axis=1)  # (b, s')
         row_counts = self.row_members_t[chosen_sets].sum(axis=1)  # (b, m)
         unsat = self.unsatisfied_per_sample(row_counts == 0)
         return self.class_utility(counts, unsat) @ self.weight
 
-    def unsatisfied_per_sample(self, unsat_rows: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    def unsatisfied_per_sample(self, unsat_rows: BoolArray) -> BoolArray:
         """(…, m) unsatisfied rows -> (…, s') sample has an unsatisfied row or can't be seen."""
         csum = np.zeros((*unsat_rows.shape[:-1], unsat_rows.shape[-1] + 1), dtype=np.int64)
         np.cumsum(unsat_rows, axis=-1, out=csum[..., 1:])
         per_sample = csum[..., self.row_start[1:]] - csum[..., self.row_start[:-1]]
-        result: NDArray[np.bool_] = (per_sample > 0) | self.never_seen
+        result: BoolArray = (per_sample > 0) | self.never_seen
         return result
 
-    def class_utility(
-        self, counts: NDArray[np.int64], unsatisfied: NDArray[np.bool_]
-    ) -> NDArray[np.float64]:
+    def class_utility(self, counts: IntArray, unsatisfied: BoolArray) -> FloatArray:
         """Utility per sample from covering counts and "some half-plane is empty"."""
-        cls = np.minimum(counts, CLASS_WELL_HEARD)
-        cls = np.where((cls == CLASS_WELL_HEARD) & ~unsatisfied, CLASS_WELL_SEEN, cls)
-        result: NDArray[np.float64] = self.utility[cls]
+        cls = np.minimum(counts, CoverageClass.WELL_HEARD)
+        cls = np.where(
+            (cls == CoverageClass.WELL_HEARD) & ~unsatisfied, CoverageClass.WELL_SEEN, cls
+        )
+        result: FloatArray = self.utility[cls]
         return result
 
-    def classes_of(self, chosen: Sequence[int]) -> NDArray[np.int64]:
+    def classes_of(self, chosen: Sequence[int]) -> IntArray:
         """Class per merged sample (0..4) for one placement."""
         idx = np.asarray(list(chosen), dtype=np.int64)
         counts = self.covers[idx].sum(axis=0)
         unsat = self.unsatisfied_per_sample(self.row_members_t[idx].sum(axis=0) == 0)
-        cls = np.minimum(counts, CLASS_WELL_HEARD)
-        result: NDArray[np.int64] = np.where(
-            (cls == CLASS_WELL_HEARD) & ~unsat, CLASS_WELL_SEEN, cls
+        cls = np.minimum(counts, CoverageClass.WELL_HEARD)
+        result: IntArray = np.where(
+            (cls == CoverageClass.WELL_HEARD) & ~unsat, CoverageClass.WELL_SEEN, cls
         )
         return result
 
@@ -133,21 +136,21 @@ class CompiledProblem:
         return bool(np.all(np.diff(self.utility) >= 0))
 
 
-def bits_to_bool(bits: NDArray[np.uint64], n_candidates: int) -> NDArray[np.bool_]:
+def bits_to_bool(bits: UInt64Array, n_candidates: int) -> BoolArray:
     """(…, W) uint64 little-endian bitmasks -> (…, k) bool."""
     as_bytes = np.ascontiguousarray(bits).view(np.uint8)
     unpacked = np.unpackbits(as_bytes, axis=-1, bitorder="little")
-    result: NDArray[np.bool_] = unpacked[..., :n_candidates].astype(bool)
+    result: BoolArray = unpacked[..., :n_candidates].astype(bool)
     return result
 
 
-def bool_to_bits(mask: NDArray[np.bool_], n_words: int) -> NDArray[np.uint64]:
+def bool_to_bits(mask: BoolArray, n_words: int) -> UInt64Array:
     """(…, k) bool -> (…, W) uint64 little-endian bitmasks."""
     k = mask.shape[-1]
     padded = np.zeros((*mask.shape[:-1], n_words * 64), dtype=bool)
     padded[..., :k] = mask
     packed = np.packbits(padded, axis=-1, bitorder="little")
-    result: NDArray[np.uint64] = np.ascontiguousarray(packed).view(np.uint64)
+    result: UInt64Array = np.ascontiguousarray(packed).view(np.uint64)
     return result
 
 
@@ -174,12 +177,28 @@ def validate_problem(problem: PlacementProblemLike) -> None:
         raise BeaconnavError("the utility table must have five entries (0, 1, 2, heard, seen)")
 
 
-def compile_problem(problem: PlacementProblemLike, merge_samples: bool = True) -> CompiledProblem:
+def compile_problem(
+    problem: PlacementProblemLike,
+    merge_samples: bool = True,
+    conflict: BoolArray | None = None,
+) -> CompiledProblem:
     """Build the merged-sample, half-plane-row form of ``problem`` (see module docstring).
 
     ``merge_samples=False`` keeps one compiled sample per path sample (for benchmarks).
+    ``conflict`` (L, L): mounting points that may not both hold a beacon (``--min-spacing-m``;
+    default: only the same point).
     """
     validate_problem(problem)
+    location = np.asarray(problem.candidate_location, dtype=np.int64)
+    if conflict is None:
+        conflict = same_point_conflicts(location)
+    conflict = np.asarray(conflict, dtype=bool)
+    n_points = int(location.max()) + 1 if location.size else 0
+    if conflict.shape != (n_points, n_points):
+        raise BeaconnavError(
+            f"the spacing conflict matrix is {conflict.shape}, not one row and column per "
+            f"mounting point ({n_points})"
+        )
     covers = np.asarray(problem.covers, dtype=bool)
     cand_xy = np.asarray(problem.candidate_xy, dtype=np.float64)
     sample_xy = np.asarray(problem.sample_xy, dtype=np.float64)
@@ -220,9 +239,9 @@ def compile_problem(problem: PlacementProblemLike, merge_samples: bool = True) -
 
     groups: dict[bytes, int] = {}
     merged_weight: list[float] = []
-    merged_cover: list[NDArray[np.bool_]] = []
+    merged_cover: list[BoolArray] = []
     merged_never: list[bool] = []
-    merged_rows: list[NDArray[np.uint64]] = []
+    merged_rows: list[UInt64Array] = []
     for j in range(s):
         rows = bits_sorted[starts[j] : starts[j + 1]]
         never = False
@@ -278,14 +297,15 @@ def compile_problem(problem: PlacementProblemLike, merge_samples: bool = True) -
         cover_start=np.searchsorted(cov_sample, np.arange(n_merged + 1)).astype(np.int64),
         cover_index=cov_cand.astype(np.int64),
         n_original_samples=s,
+        conflict=conflict,
     )
 
 
-def _minimal_rows(rows: NDArray[np.uint64]) -> NDArray[np.uint64]:
+def _minimal_rows(rows: UInt64Array) -> UInt64Array:
     """Keep the rows that contain no other (distinct) row of the same sample."""
     # r_a ⊇ r_b  iff  r_b & ~r_a == 0 in every word.
     contains = np.all((rows[None, :, :] & ~rows[:, None, :]) == 0, axis=2)  # [a, b]: a ⊇ b
     np.fill_diagonal(contains, False)
     keep = ~contains.any(axis=1)
-    result: NDArray[np.uint64] = rows[keep]
+    result: UInt64Array = rows[keep]
     return result

@@ -19,17 +19,18 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from numpy.typing import NDArray
 
+from beaconnav._types import BoolArray, FloatArray, IntArray
 from beaconnav.placement.search.compiled import CompiledProblem
+from beaconnav.placement.spacing import blocked_poses
 
 ALL_ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
 
 
-def _ranges(start: NDArray[np.int64], length: NDArray[np.int64]) -> NDArray[np.int64]:
+def _ranges(start: IntArray, length: IntArray) -> IntArray:
     """Concatenation of arange(start[i], start[i] + length[i]) over i."""
     offsets = np.cumsum(length) - length
-    result: NDArray[np.int64] = (
+    result: IntArray = (
         np.arange(int(length.sum())) - np.repeat(offsets, length) + np.repeat(start, length)
     )
     return result
@@ -37,13 +38,13 @@ def _ranges(start: NDArray[np.int64], length: NDArray[np.int64]) -> NDArray[np.i
 
 def closing_gains(
     cp: CompiledProblem,
-    row_counts: NDArray[np.int64],
-    state_idx: NDArray[np.int64],
-    j_idx: NDArray[np.int64],
-    weight: NDArray[np.float64],
-    out_idx: NDArray[np.int64],
+    row_counts: IntArray,
+    state_idx: IntArray,
+    j_idx: IntArray,
+    weight: FloatArray,
+    out_idx: IntArray,
     n_out: int,
-) -> NDArray[np.float64]:
+) -> FloatArray:
     """Σ over pairs p of weight[p] · [a closes sample j_idx[p]'s hull in state state_idx[p]].
 
     A candidate closes the hull of j in a state iff it lies in every row of j that the state
@@ -79,8 +80,8 @@ def closing_gains(
 
 
 def _levels(
-    cp: CompiledProblem, counts: NDArray[np.int64], row_counts: NDArray[np.int64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    cp: CompiledProblem, counts: IntArray, row_counts: IntArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Per state and sample: (utility now, gain if a covering pose is added but leaves the
     hull open, extra gain if it also closes the hull), the last two weighted."""
     unsat = cp.unsatisfied_per_sample(row_counts == 0)  # includes never-seen samples
@@ -92,8 +93,8 @@ def _levels(
 
 
 def add_values(
-    cp: CompiledProblem, counts: NDArray[np.int64], row_counts: NDArray[np.int64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    cp: CompiledProblem, counts: IntArray, row_counts: IntArray
+) -> tuple[FloatArray, FloatArray]:
     """For a batch of b base states, (value of base, value of base ∪ {a} for every a).
 
     ``counts`` is (b, s') covering counts, ``row_counts`` (b, m) chosen members per row.
@@ -111,10 +112,10 @@ def add_values(
 
 def swap_values(
     cp: CompiledProblem,
-    chosen: NDArray[np.int64],
-    counts: NDArray[np.int64],
-    row_counts: NDArray[np.int64],
-) -> NDArray[np.float64]:
+    chosen: IntArray,
+    counts: IntArray,
+    row_counts: IntArray,
+) -> FloatArray:
     """Value of S − {chosen[r]} + {a} for all r, a (unmasked), shape (n, k).
 
     The n states S − {r} differ from S only at the samples r covers, so the hull-closing
@@ -125,9 +126,7 @@ def swap_values(
     counts_b = counts[None, :] - removed_covers
     rows_b = row_counts[None, :] - cp.row_members_t[chosen]
     u_base, gain, bonus = _levels(cp, counts_b, rows_b)
-    values: NDArray[np.float64] = (u_base @ cp.weight)[:, None] + np.asarray(
-        cp.covers_csr @ gain.T
-    ).T
+    values: FloatArray = (u_base @ cp.weight)[:, None] + np.asarray(cp.covers_csr @ gain.T).T
     _, _, bonus_s = _levels(cp, counts[None, :], row_counts[None, :])
     bonus_s = bonus_s[0]
     j_s = np.flatnonzero(bonus_s)
@@ -151,8 +150,8 @@ class SwapState:
         self.cp = cp
         self.chosen: list[int] = [int(c) for c in chosen]
         idx = np.asarray(self.chosen, dtype=np.int64)
-        self.counts: NDArray[np.int64] = cp.covers[idx].sum(axis=0).astype(np.int64)
-        self.row_counts: NDArray[np.int64] = cp.row_members_t[idx].sum(axis=0).astype(np.int64)
+        self.counts: IntArray = cp.covers[idx].sum(axis=0).astype(np.int64)
+        self.row_counts: IntArray = cp.row_members_t[idx].sum(axis=0).astype(np.int64)
         self.evaluations = 0
 
     @property
@@ -160,32 +159,32 @@ class SwapState:
         unsat = self.cp.unsatisfied_per_sample(self.row_counts == 0)
         return float(self.cp.class_utility(self.counts, unsat) @ self.cp.weight)
 
-    def _blocked_by(self, members: Sequence[int]) -> NDArray[np.bool_]:
-        """Candidates already chosen or at a mounting point one of ``members`` uses."""
+    def _blocked_by(self, members: Sequence[int]) -> BoolArray:
+        """Candidates already chosen or at a mounting point one of ``members`` uses or is
+        too close to (``cp.conflict``)."""
         cp = self.cp
-        blocked = np.zeros(cp.n_candidates, dtype=bool)
-        if members:
-            locs = cp.location[np.asarray(members, dtype=np.int64)]
-            blocked |= np.isin(cp.location, locs)
+        blocked = blocked_poses(cp.location, cp.conflict, list(members))
         blocked[self.chosen] = True
         return blocked
 
-    def add_values(self) -> NDArray[np.float64]:
+    def add_values(self) -> FloatArray:
         """Value of S ∪ {a} for every candidate a (-inf where not allowed)."""
         _, values = add_values(self.cp, self.counts[None, :], self.row_counts[None, :])
-        out: NDArray[np.float64] = values[0]
+        out: FloatArray = values[0]
         blocked = self._blocked_by(self.chosen)
         out[blocked] = -np.inf
         self.evaluations += int((~blocked).sum())
         return out
 
-    def swap_values(self) -> NDArray[np.float64]:
+    def swap_values(self) -> FloatArray:
         """Value of S − {chosen[r]} + {a}, shape (n, k) (-inf where not allowed)."""
         cp = self.cp
         idx = np.asarray(self.chosen, dtype=np.int64)
         values = swap_values(cp, idx, self.counts, self.row_counts)
-        same_loc = cp.location[None, :] == cp.location[idx][:, None]  # (n, k)
-        others = same_loc.sum(axis=0)[None, :] - same_loc  # members other than r sharing loc
+        # near[r, a]: a's mounting point conflicts with chosen[r]'s; a may replace r only if
+        # it conflicts with none of the others.
+        near = cp.conflict[cp.location[idx]][:, cp.location]  # (n, k)
+        others = near.sum(axis=0)[None, :] - near
         blocked = others > 0
         blocked[:, idx] = True
         values[blocked] = -np.inf

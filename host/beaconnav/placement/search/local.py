@@ -25,6 +25,7 @@ import numpy as np
 
 from beaconnav.placement.search.compiled import CompiledProblem
 from beaconnav.placement.search.delta import SwapState
+from beaconnav.placement.spacing import blocked_poses
 
 ProgressFn = Callable[[float], None]
 #: Improvements smaller than this (relative) are float noise, not progress.
@@ -76,12 +77,8 @@ def kick(state: SwapState, rng: np.random.Generator, kick_size: int) -> None:
     n = len(state.chosen)
     for r in rng.choice(n, size=min(kick_size, n), replace=False):
         others = [c for i, c in enumerate(state.chosen) if i != r]
-        allowed = (
-            ~np.isin(cp.location, cp.location[others])
-            if others
-            else np.ones(cp.n_candidates, dtype=bool)
-        )
-        allowed[state.chosen[r]] = False
+        allowed = ~blocked_poses(cp.location, cp.conflict, others)
+        allowed[state.chosen] = False
         options = np.flatnonzero(allowed)
         if options.size:
             state.swap(int(r), int(options[int(rng.integers(options.size))]))
@@ -94,14 +91,20 @@ def local_search(
     settings: LocalSearchSettings | None = None,
     deadline: float | None = None,
     progress: ProgressFn | None = None,
+    starts: list[list[int]] | None = None,
 ) -> tuple[list[int], float, int]:
-    """(best placement, its utility, move evaluations)."""
+    """(best placement, its utility, move evaluations). ``starts``: placements to improve
+    first (e.g. a lattice layout), each in place of one randomised greedy start."""
     cfg = settings or LocalSearchSettings()
     best: list[int] = []
     best_value = -math.inf
     evaluations = 0
+    seeds = list(starts or [])
     for start in range(cfg.max_starts):
-        state = greedy_start(cp, n, rng, cfg.rcl_size)
+        if start < len(seeds):
+            state = SwapState(cp, [int(c) for c in seeds[start]])
+        else:
+            state = greedy_start(cp, n, rng, cfg.rcl_size)
         value = improve(state)
         evaluations += state.evaluations
         for _ in range(cfg.kicks_per_start):

@@ -29,7 +29,9 @@ from itertools import combinations
 
 import numpy as np
 
+from beaconnav._types import BoolArray
 from beaconnav.placement.search.compiled import PlacementProblemLike
+from beaconnav.placement.spacing import blocked_poses, same_point_conflicts
 
 ProgressFn = Callable[[float], None]
 
@@ -87,30 +89,41 @@ def budget(k: int, n: int) -> int:
 
 
 def random_placement(
-    n: int, location: np.ndarray, rng: np.random.Generator, avoid: list[int] | None = None
+    n: int,
+    location: np.ndarray,
+    rng: np.random.Generator,
+    avoid: list[int] | None = None,
+    conflict: BoolArray | None = None,
 ) -> list[int]:
-    """Poses drawn one at a time, uniformly among poses at still-unused mounting points."""
+    """Poses drawn one at a time, uniformly among poses at still-unused mounting points that
+    conflict with no chosen one (``conflict``: :mod:`beaconnav.placement.spacing`).
+
+    Raises ValueError when the spacing leaves no room for ``n`` more beacons."""
+    conflict = same_point_conflicts(location) if conflict is None else conflict
     chosen: list[int] = list(avoid or [])
-    free = np.ones(location.shape[0], dtype=bool)
-    for c in chosen:
-        free &= location != location[c]
+    free = ~blocked_poses(location, conflict, chosen)
     start = len(chosen)
     while len(chosen) < start + n:
-        pose = int(rng.choice(np.flatnonzero(free)))
+        options = np.flatnonzero(free)
+        if options.size == 0:
+            raise ValueError(f"no room for {n} beacons at the minimum spacing")
+        pose = int(rng.choice(options))
         chosen.append(pose)
-        free &= location != location[pose]
+        free &= ~conflict[location[pose]][location]
     return chosen[start:]
 
 
 def random_move(
-    placement: list[int], location: np.ndarray, rng: np.random.Generator
+    placement: list[int],
+    location: np.ndarray,
+    rng: np.random.Generator,
+    conflict: BoolArray | None = None,
 ) -> list[int] | None:
-    """Beacon i at random, moved to a random pose at a mounting point no other beacon uses."""
+    """Beacon i at random, moved to a random pose at a mounting point no other beacon uses
+    (nor one conflicting with theirs)."""
+    conflict = same_point_conflicts(location) if conflict is None else conflict
     i = int(rng.integers(len(placement)))
-    allowed = np.ones(location.shape[0], dtype=bool)
-    for j, c in enumerate(placement):
-        if j != i:
-            allowed &= location != location[c]
+    allowed = ~blocked_poses(location, conflict, placement[:i] + placement[i + 1 :])
     allowed[placement[i]] = False
     options = np.flatnonzero(allowed)
     if options.size == 0:
@@ -126,18 +139,20 @@ def hill_climb(
     rng: np.random.Generator,
     progress: ProgressFn | None,
     deadline: float | None = None,
+    conflict: BoolArray | None = None,
 ) -> Budgeted:
     """HC: random-move hill climbing, restart after 10% of T evaluations without change."""
     location = np.asarray(problem.candidate_location)
+    conflict = same_point_conflicts(location) if conflict is None else conflict
     big_t = budget(location.shape[0], n)
     f = Budgeted(problem, big_t, progress, deadline)
     t = 1
     while t < big_t:
-        current = random_placement(n, location, rng)
+        current = random_placement(n, location, rng, conflict=conflict)
         current_value = f(current)
         no_change = 0
         while no_change < big_t * 0.10:
-            candidate = random_move(current, location, rng)
+            candidate = random_move(current, location, rng, conflict)
             if candidate is None:
                 return f  # a single feasible placement: nothing to search
             value = f(candidate)
@@ -157,17 +172,19 @@ def simulated_annealing(
     rng: np.random.Generator,
     progress: ProgressFn | None,
     deadline: float | None = None,
+    conflict: BoolArray | None = None,
 ) -> Budgeted:
     """SA: the HC move with the paper's temperature rule (see the module docstring)."""
     location = np.asarray(problem.candidate_location)
+    conflict = same_point_conflicts(location) if conflict is None else conflict
     big_t = budget(location.shape[0], n)
     f = Budgeted(problem, big_t, progress, deadline)
     tau = 1.0
     t = 1
-    current = random_placement(n, location, rng)
+    current = random_placement(n, location, rng, conflict=conflict)
     current_value = f(current)
     while t < big_t:
-        candidate = random_move(current, location, rng)
+        candidate = random_move(current, location, rng, conflict)
         if candidate is None:
             break
         value = f(candidate)
@@ -189,15 +206,13 @@ def _best_pose_for_slot(
     location: np.ndarray,
     rng: np.random.Generator,
     current_value: float | None,
+    conflict: BoolArray,
 ) -> tuple[list[int], float]:
     """Exhaustively try every allowed pose for ``placement[slot]``; ties broken at random.
 
     With ``current_value`` given, the current pose is kept unless another is strictly better.
     """
-    allowed = np.ones(location.shape[0], dtype=bool)
-    for j, c in enumerate(placement):
-        if j != slot:
-            allowed &= location != location[c]
+    allowed = ~blocked_poses(location, conflict, placement[:slot] + placement[slot + 1 :])
     if slot < len(placement):
         allowed[placement[slot]] = False
     best_value = -math.inf
@@ -232,22 +247,28 @@ def coordinate_descent(
     rng: np.random.Generator,
     progress: ProgressFn | None,
     deadline: float | None = None,
+    conflict: BoolArray | None = None,
 ) -> Budgeted:
     """CD: random start; repeatedly move a random beacon to its best pose, until T evaluations.
 
     The current pose stays if no other pose is strictly better ("locally maximizing").
     """
     location = np.asarray(problem.candidate_location)
+    conflict = same_point_conflicts(location) if conflict is None else conflict
     big_t = budget(location.shape[0], n)
     f = Budgeted(problem, big_t, progress, deadline)
-    current = random_placement(n, location, rng)
+    current = random_placement(n, location, rng, conflict=conflict)
     current_value = f(current)
-    while f.count < big_t:
+    stuck: set[int] = set()  # slots with nowhere else to go since the last evaluation
+    while f.count < big_t and len(stuck) < n:
         before = f.count
         slot = int(rng.integers(n))
-        current, current_value = _best_pose_for_slot(f, current, slot, location, rng, current_value)
-        if f.count == before and location.shape[0] == n:
-            break  # every pose is in use: no beacon has anywhere else to go
+        current, current_value = _best_pose_for_slot(
+            f, current, slot, location, rng, current_value, conflict
+        )
+        # No pose to try: every other point is used or too close. Once that holds for every
+        # beacon nothing can move again.
+        stuck = stuck | {slot} if f.count == before else set()
     return f
 
 
@@ -257,14 +278,16 @@ def greedy(
     rng: np.random.Generator,
     progress: ProgressFn | None,
     deadline: float | None = None,
+    conflict: BoolArray | None = None,
 ) -> Budgeted:
     """GH: place beacons one at a time, each at the pose that maximises f given the earlier ones."""
     location = np.asarray(problem.candidate_location)
+    conflict = same_point_conflicts(location) if conflict is None else conflict
     k = location.shape[0]
     f = Budgeted(problem, sum(k - i for i in range(n)), progress, deadline)
     placement: list[int] = []
     for slot in range(n):
-        placement, _ = _best_pose_for_slot(f, placement, slot, location, rng, None)
+        placement, _ = _best_pose_for_slot(f, placement, slot, location, rng, None, conflict)
     f.best, f.best_value = placement, float(problem.evaluate(placement))
     return f
 
@@ -275,14 +298,17 @@ def brute_force(
     rng: np.random.Generator,
     progress: ProgressFn | None,
     deadline: float | None = None,
+    conflict: BoolArray | None = None,
 ) -> Budgeted:
     """BF: every placement of n poses at distinct mounting points, plain objective each."""
     location = np.asarray(problem.candidate_location)
+    conflict = same_point_conflicts(location) if conflict is None else conflict
     k = location.shape[0]
     f = Budgeted(problem, math.comb(k, n), progress, deadline)
     loc = [int(x) for x in location]
     for combo in combinations(range(k), n):
-        if len({loc[c] for c in combo}) == n:
+        points = [loc[c] for c in combo]
+        if not any(conflict[p, q] for p, q in combinations(points, 2)):
             f(list(combo))
     return f
 

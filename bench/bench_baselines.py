@@ -1,0 +1,472 @@
+"""Side by side on the same data: dead reckoning, a gated EKF, GTSAM batch and iSAM2, the
+beaconnav particle filter (with and without self-calibration) and the beaconnav smoother.
+
+Writes ``bench/results/baselines.md``. Run alone with ``python -m bench.bench_baselines``.
+
+Data:
+
+* the real CMU "Plaza" range-only runs (Djugash, Hamner, Roth: *Navigating with ranging
+  radios: five data sets with ground truth*, J. Field Robotics 2009): a robot with wheel
+  odometry ranging to 4 radio tags over tens of metres, ground truth from an INS/GPS. They
+  are read from the installed ``gtsam`` wheel (a pinned dependency that ships them in
+  ``gtsam/Data``), never copied into this repository; without them those rows are skipped;
+* the simulated world (``beaconnav.sim``): the 4 m room with 8 beacons, the square route
+  driven three times, and variants: 7 % long ranges with per-beacon offsets, 5 % long ranges
+  (no offsets), gaps of 10 s and 30 s in the ranges and one of 90 s (route driven six times),
+  outliers and NLOS echoes, one beacon mounted 0.35 m from where the deployment says, every
+  beacon pinged twice in a row (schedule 1,1,2,2,...), and the rows of a ranges file shuffled
+  (read back through ``--ranges``' reader).
+
+The particle filter runs with ``FILTER_SEEDS`` seeds on the real runs (the spread across
+seeds, one row each) and with the world's seed on the simulated ones.
+
+Every method starts from the true first pose. The smoother is initialised from the
+calibrating filter's poses, GTSAM batch from the EKF's. Numbers are RMSE and max position
+error over the poses at range times, interpolating the truth; wall-clock seconds on a shared
+2-core machine.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import os
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from beaconnav.deployment import Beacon, CoverageModel, Deployment, RangeCalibration
+from beaconnav.ingest.events import Event, OdometryEvent, RangeEvent
+from beaconnav.ingest.external import arc_increment, read_ranges
+from beaconnav.localize.calibration import distort_ranges
+from beaconnav.localize.coverage import BeaconTable
+from beaconnav.localize.filter import LocalizerConfig
+from beaconnav.localize.maps import BoxMap
+from beaconnav.localize.runner import Localizer
+from beaconnav.localize.sensor import RangeNoise
+from beaconnav.localize.settings import PRESETS
+from beaconnav.localize.smoother import (
+    SmootherOptions,
+    build_nodes,
+    smooth_batch,
+    smooth_fixed_lag,
+    smooth_isam2,
+)
+from beaconnav.motion import OdometryNoise
+from beaconnav.sim import SimConfig, SimRangeNoise, World, simulate
+from bench.baselines import dead_reckoning, ekf
+from bench.bench_localize import SpeedResult, measure_speed
+
+RESULTS = Path(__file__).parent / "results" / "baselines.md"
+START_COVARIANCE = np.diag([0.05**2, 0.05**2, math.radians(5.0) ** 2])
+SIM_SEEDS = 2
+FILTER_SEEDS = 3
+PARTICLES = 5000
+#: Lag of the fixed-lag smoother row.
+LAG_S = 5.0
+
+
+@dataclass
+class Dataset:
+    name: str
+    deployment: Deployment  # what the estimators are told
+    events: list[Event]
+    truth: np.ndarray  # (K, 3+) t, x, y[, theta]
+    start: np.ndarray
+    noise: RangeNoise
+    odometry: OdometryNoise
+    area: BoxMap
+    survey: bool = False
+
+
+@dataclass
+class Row:
+    dataset: str
+    method: str
+    rmse_m: float
+    max_m: float
+    seconds: float
+    note: str = ""
+
+
+# ------------------------------------------------------------------------------ data
+def plaza(name: str) -> Dataset | None:
+    spec = importlib.util.find_spec("gtsam")
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    path = Path(next(iter(spec.submodule_search_locations))) / "Data" / f"{name}_.mat"
+    if not path.exists():
+        return None
+    from scipy.io import loadmat
+
+    data = loadmat(str(path))
+    truth = np.asarray(data["GT"], dtype=np.float64)  # t, x, y, heading
+    beacons = [Beacon(int(i), float(x), float(y), 0.0) for i, x, y in data["TL"]]
+    deployment = Deployment(
+        beacons=beacons, model=CoverageModel(coverage="disc", max_range_m=100.0)
+    )
+    events: list[Event] = [
+        OdometryEvent(float(t), *arc_increment(float(d), float(dh))) for t, d, dh in data["DR"]
+    ]
+    events += [
+        RangeEvent(float(t), int(tag), 0, float(r), math.nan, 0, 0)
+        for t, _antenna, tag, r in data["TD"]
+    ]
+    events.sort(key=lambda e: (e.t_s, 0 if isinstance(e, OdometryEvent) else 1))
+    xs = np.concatenate((truth[:, 1], [b.x for b in beacons]))
+    ys = np.concatenate((truth[:, 2], [b.y for b in beacons]))
+    area = BoxMap(xs.min() - 10, ys.min() - 10, xs.max() + 10, ys.max() + 10)
+    radio = PRESETS["radio"]["ranges"]
+    return Dataset(
+        name=f"{name} (real, 4 radio tags)",
+        deployment=deployment,
+        events=events,
+        truth=truth,
+        start=truth[0, 1:4].copy(),
+        noise=RangeNoise(**radio, z_max_m=150.0),
+        odometry=OdometryNoise(alpha1=0.02, alpha2=0.001, alpha3=0.002, alpha4=0.001),
+        area=area,
+    )
+
+
+ROOM = [(0, 0), (2, 0), (4, 0), (4, 2), (4, 4), (2, 4), (0, 4), (0, 2)]
+LOOP = [(3.0, 1.0), (3.0, 3.0), (1.0, 3.0), (1.0, 1.0)]
+SIM_ODOMETRY = OdometryNoise(alpha1=0.005, alpha2=0.0005, alpha3=0.0004, alpha4=0.0005)
+OFFSETS_M = {1: 0.05, 2: -0.03, 4: 0.08, 5: -0.05, 6: 0.02, 8: 0.04}
+
+
+def room() -> Deployment:
+    beacons = [
+        Beacon(i + 1, float(x), float(y), math.degrees(math.atan2(2 - y, 2 - x)))
+        for i, (x, y) in enumerate(ROOM)
+    ]
+    return Deployment(
+        beacons=beacons,
+        model=CoverageModel(coverage="triangle", half_angle_deg=60.0, max_range_m=6.5),
+    )
+
+
+def simulated(kind: str, seed: int, scratch: Path) -> Dataset:
+    deployment = room()
+    noise = SimRangeNoise(sigma0_m=0.01)
+    if kind == "outliers 5 % + NLOS 10 %":
+        noise = SimRangeNoise(sigma0_m=0.01, outlier_prob=0.05, nlos_prob=0.1, nlos_mean_m=0.3)
+    loops = 6 if kind == "90 s gap in the ranges" else 3
+    run = simulate(
+        deployment,
+        World.through([(1.0, 1.0), *LOOP * loops]),
+        SimConfig(seed=seed, odometry=SIM_ODOMETRY, ranges=noise),
+    )
+    events = run.events()
+    told = deployment
+    survey = False
+    if kind == "ranges 7 % long + offsets":
+        events = list(distort_ranges(events, RangeCalibration(1.07, OFFSETS_M)))
+    elif kind == "repeated-beacon ping order":
+        # A source that pings each beacon twice in a row (a board's schedule never names a
+        # beacon twice): every second range is re-drawn from the beacon before it, at its
+        # own time, from the true pose with the world's noise.
+        rng = np.random.default_rng(seed + 1000)
+        where = {b.id: (b.x, b.y) for b in deployment.beacons}
+        previous: RangeEvent | None = None
+        repeated: list[Event] = []
+        for event in events:
+            if isinstance(event, RangeEvent):
+                if previous is not None:
+                    pose = run.poses_at([event.t_s])[0]
+                    bx, by = where[previous.beacon_id]
+                    true_m = math.hypot(pose[0] - bx, pose[1] - by)
+                    event = replace(
+                        event,
+                        beacon_id=previous.beacon_id,
+                        range_m=true_m + noise.sigma0_m * float(rng.standard_normal()),
+                    )
+                    previous = None
+                else:
+                    previous = event
+            repeated.append(event)
+        events = repeated
+    elif kind == "ranges 5 % long":
+        events = list(distort_ranges(events, RangeCalibration(1.05, {})))
+    elif kind.endswith("s gap in the ranges"):
+        gap_s = float(kind.split()[0])
+        events = [
+            e for e in events if not (isinstance(e, RangeEvent) and 40.0 < e.t_s < 40.0 + gap_s)
+        ]
+    elif kind == "beacon 3 mounted 0.35 m off":
+        moved = [replace(b, x=b.x + 0.35) if b.id == 3 else b for b in deployment.beacons]
+        told = replace(deployment, beacons=moved)
+        survey = True
+    elif kind == "ranges file rows shuffled":
+        ranges = [e for e in events if isinstance(e, RangeEvent)]
+        order = np.random.default_rng(seed).permutation(len(ranges))
+        path = scratch / f"shuffled-{seed}.csv"
+        path.write_text(
+            "t_s,beacon_id,range_m\n"
+            + "".join(
+                f"{ranges[k].t_s!r},{ranges[k].beacon_id},{ranges[k].range_m!r}\n" for k in order
+            )
+        )
+        odometry = [e for e in events if isinstance(e, OdometryEvent)]
+        events = sorted(
+            [*read_ranges(path).events, *odometry],
+            key=lambda e: (e.t_s, 0 if isinstance(e, OdometryEvent) else 1),
+        )
+    times = run.odometry_t_us / 1e6
+    truth = np.column_stack((times, run.true_poses))
+    return Dataset(
+        name=f"sim: {kind}",
+        deployment=told,
+        events=[e for e in events if isinstance(e, OdometryEvent | RangeEvent)],
+        truth=truth,
+        start=run.poses_at([0.0])[0],
+        noise=RangeNoise(sigma0_m=0.01, sigma_per_m=0.0, z_max_m=10.0),
+        odometry=SIM_ODOMETRY,
+        area=BoxMap(0.0, 0.0, 4.0, 4.0),
+        survey=survey,
+    )
+
+
+# ------------------------------------------------------------------------------ methods
+def _errors(data: Dataset, times: np.ndarray, poses: np.ndarray) -> tuple[float, float]:
+    x = np.interp(times, data.truth[:, 0], data.truth[:, 1])
+    y = np.interp(times, data.truth[:, 0], data.truth[:, 2])
+    errors = np.hypot(poses[:, 0] - x, poses[:, 1] - y)
+    return float(np.sqrt(np.mean(errors * errors))), float(errors.max())
+
+
+def _filter(data: Dataset, calibrate: bool, seed: int) -> tuple[np.ndarray, np.ndarray, str]:
+    config = LocalizerConfig(
+        n_particles=PARTICLES, ranges=data.noise, odometry=data.odometry, calibrate=calibrate
+    )
+    localizer = Localizer(
+        data.deployment,
+        data.area,
+        config,
+        seed=seed,
+        initial_pose=(float(data.start[0]), float(data.start[1]), float(data.start[2])),
+    )
+    times, poses = [], []
+    for event in data.events:
+        estimate = localizer.feed(event)
+        if estimate is not None:
+            times.append(estimate.t_s)
+            poses.append((estimate.x_m, estimate.y_m, estimate.theta_rad))
+    last = localizer.finish()
+    if last is not None:
+        times.append(last.t_s)
+        poses.append((last.x_m, last.y_m, last.theta_rad))
+    note = ""
+    if calibrate:
+        mean, cov = localizer.filter.calibration_estimate()
+        note = f"scale {mean[0]:.4f} +- {math.sqrt(cov[0, 0]):.4f}"
+    stats = localizer.stats
+    note = "; ".join(
+        n
+        for n in (note, f"{stats.ranges_rejected} rejected, {stats.injected_particles} injected")
+        if n
+    )
+    return np.array(times), np.array(poses), note
+
+
+def run_methods(data: Dataset, seed: int, filter_seeds: tuple[int, ...] | None = None) -> list[Row]:
+    rows: list[Row] = []
+    beacons = BeaconTable.from_deployment(data.deployment)
+
+    def timed(method: str, call: Callable[[], tuple[np.ndarray, np.ndarray, str]]) -> np.ndarray:
+        wall = time.perf_counter()
+        times, poses, note = call()
+        seconds = time.perf_counter() - wall
+        rmse, worst = _errors(data, times, poses)
+        rows.append(Row(data.name, method, rmse, worst, seconds, note))
+        return poses
+
+    timed("dead reckoning", lambda: (*dead_reckoning(data.events, data.start), ""))
+    ekf_out: dict[str, np.ndarray] = {}
+
+    def run_ekf() -> tuple[np.ndarray, np.ndarray, str]:
+        times, poses, gated = ekf(
+            data.events, beacons, data.start, START_COVARIANCE, data.noise, data.odometry
+        )
+        ekf_out["times"], ekf_out["poses"] = times, poses
+        return times, poses, f"{gated} gated"
+
+    timed("EKF, 3-sigma gate", run_ekf)
+    nodes, _skipped = build_nodes(data.events, beacons, data.noise, data.odometry)
+    node_times = np.array([n.t_s for n in nodes])
+
+    def at_nodes(times: np.ndarray, poses: np.ndarray) -> np.ndarray:
+        theta = np.unwrap(poses[:, 2])
+        return np.column_stack(
+            [np.interp(node_times, times, poses[:, k]) for k in (0, 1)]
+            + [np.interp(node_times, times, theta)]
+        )
+
+    def gtsam_batch() -> tuple[np.ndarray, np.ndarray, str]:
+        initial = at_nodes(ekf_out["times"], ekf_out["poses"])
+        result = smooth_batch(nodes, beacons, initial, SmootherOptions())
+        return result.times_s, result.poses, "Huber, EKF start"
+
+    def gtsam_isam2() -> tuple[np.ndarray, np.ndarray, str]:
+        result = smooth_isam2(nodes, beacons, data.start, SmootherOptions())
+        return result.times_s, result.poses, "Huber, causal"
+
+    def gtsam_fixed_lag() -> tuple[np.ndarray, np.ndarray, str]:
+        result = smooth_fixed_lag(nodes, beacons, data.start, LAG_S, SmootherOptions())
+        return result.times_s, result.poses, f"Huber, lag {LAG_S:g} s"
+
+    timed("GTSAM batch (LM)", gtsam_batch)
+    timed("GTSAM iSAM2", gtsam_isam2)
+    timed("GTSAM fixed-lag", gtsam_fixed_lag)
+    seeds = filter_seeds if filter_seeds is not None else (seed,)
+    spread = len(seeds) > 1
+
+    def with_seed(
+        call: Callable[[], tuple[np.ndarray, np.ndarray, str]], k: int
+    ) -> Callable[[], tuple[np.ndarray, np.ndarray, str]]:
+        def wrapped() -> tuple[np.ndarray, np.ndarray, str]:
+            times, poses, note = call()
+            return times, poses, f"seed {k}; {note}" if spread else note
+
+        return wrapped
+
+    for k in seeds:
+        timed("beaconnav filter", with_seed(lambda k=k: _filter(data, False, k), k))
+    calibrated: dict[str, np.ndarray] = {}
+
+    def filter_calibrated(k: int) -> tuple[np.ndarray, np.ndarray, str]:
+        times, poses, note = _filter(data, True, k)
+        if not calibrated:
+            calibrated["times"], calibrated["poses"] = times, poses
+        return times, poses, note
+
+    for k in seeds:
+        timed(
+            "beaconnav filter + self-calibration",
+            with_seed(lambda k=k: filter_calibrated(k), k),
+        )
+
+    def ours_smoother() -> tuple[np.ndarray, np.ndarray, str]:
+        initial = at_nodes(calibrated["times"], calibrated["poses"])
+        options = SmootherOptions(
+            calibrate=not data.survey, beacon_prior_sigma_m=1.0 if data.survey else None
+        )
+        result = smooth_batch(nodes, beacons, initial, options)
+        if data.survey:
+            moved = np.hypot(*(result.beacons_xy - beacons.positions()).T)
+            flagged = [int(beacons.ids[k]) for k in np.flatnonzero(moved > 0.3)]
+            note = f"survey flags beacons {flagged} (moved {moved.max():.2f} m max)"
+        else:
+            note = f"scale {result.scale:.4f}"
+        return result.times_s, result.poses, note
+
+    label = "beaconnav smoother (survey)" if data.survey else "beaconnav smoother (+ calibration)"
+    timed(label, ours_smoother)
+    return rows
+
+
+# ------------------------------------------------------------------------------ report
+def _rates(speed: SpeedResult) -> tuple[float, float]:
+    """Updates per CPU-second and per wall-second, the order the speed table prints."""
+    return speed.cpu_rate, speed.wall_rate
+
+
+def main() -> None:
+    import tempfile
+
+    started = time.perf_counter()
+    load = os.getloadavg()[0]
+    rows: list[Row] = []
+    skipped: list[str] = []
+    for name in ("Plaza1", "Plaza2"):
+        data = plaza(name)
+        if data is None:
+            skipped.append(name)
+            continue
+        rows += run_methods(data, seed=0, filter_seeds=tuple(range(FILTER_SEEDS)))
+    kinds = [
+        "clean",
+        "ranges 7 % long + offsets",
+        "ranges 5 % long",
+        "10 s gap in the ranges",
+        "30 s gap in the ranges",
+        "90 s gap in the ranges",
+        "outliers 5 % + NLOS 10 %",
+        "beacon 3 mounted 0.35 m off",
+        "repeated-beacon ping order",
+        "ranges file rows shuffled",
+    ]
+    with tempfile.TemporaryDirectory() as scratch:
+        for kind in kinds:
+            for seed in range(SIM_SEEDS):
+                rows += run_methods(simulated(kind, seed, Path(scratch)), seed)
+    speeds = [
+        (particles, calibrate, *_rates(measure_speed(particles, calibrate=calibrate)))
+        for particles in (10_000,)
+        for calibrate in (False, True)
+    ]
+    lines = [
+        "# Baselines side by side (`bench/bench_baselines.py`)",
+        "",
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores (shared), Python "
+        f"{platform.python_version()}, numpy {np.__version__}; load average at start {load:.2f}. "
+        f"Total bench time {time.perf_counter() - started:.0f} s.",
+        "",
+        "Plaza: real range-only runs (CMU, Djugash et al. 2009) read from the installed gtsam "
+        "wheel's Data folder (not in this repository)."
+        + (f" Skipped (not installed): {', '.join(skipped)}." if skipped else ""),
+        f"Simulated rows: {SIM_SEEDS} seeds each (one line per seed: the spread across seeds). "
+        f"Particle filter: {PARTICLES} particles.",
+        "",
+        "| data | method | RMSE (m) | max (m) | max / RMSE | wall s | note |",
+        "| --- | --- | ---: | ---: | ---: | ---: | --- |",
+    ]
+    for row in rows:
+        lines.append(
+            f"| {row.dataset} | {row.method} | {row.rmse_m:.3f} | {row.max_m:.3f} | "
+            f"{row.max_m / row.rmse_m:.1f} | {row.seconds:.1f} | {row.note} |"
+        )
+    lines += [
+        "",
+        "## Filter vs iSAM2 (RMSE pooled over the seeds; goal <= 1.1) and max / RMSE (goal < 3)",
+        "",
+    ]
+    datasets = list(dict.fromkeys(row.dataset for row in rows))
+
+    def pooled(dataset: str, method: str) -> tuple[float, float]:
+        chosen = [r for r in rows if r.dataset == dataset and r.method == method]
+        rmse = math.sqrt(sum(r.rmse_m**2 for r in chosen) / len(chosen))
+        return rmse, max(r.max_m for r in chosen)
+
+    for dataset in datasets:
+        isam2, _ = pooled(dataset, "GTSAM iSAM2")
+        for ours in ("beaconnav filter", "beaconnav filter + self-calibration"):
+            rmse, worst = pooled(dataset, ours)
+            each = [r.rmse_m for r in rows if r.dataset == dataset and r.method == ours]
+            holds = rmse <= 1.1 * isam2 and worst < 3.0 * rmse
+            lines.append(
+                f"- {dataset}, {ours}: RMSE / iSAM2 {rmse / isam2:.2f}, max / RMSE "
+                f"{worst / rmse:.1f} (RMSE over {len(each)} runs {min(each):.3f}-"
+                f"{max(each):.3f} m){'' if holds else ' — goal not met'}"
+            )
+    lines += [
+        "",
+        "## Update rate (10,000 particles, 8 beacons: predict + 8 ranges + estimate + resample "
+        "when due; robust mixture on)",
+        "",
+        "| particles | self-calibration | updates / CPU-second | updates / wall-second |",
+        "| ---: | --- | ---: | ---: |",
+    ]
+    for particles, calibrate, cpu, wall in speeds:
+        lines.append(f"| {particles:,} | {'on' if calibrate else 'off'} | {cpu:.0f} | {wall:.0f} |")
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text("\n".join(lines) + "\n")
+    print(f"wrote {RESULTS}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,139 @@
+"""Placement on real ROS maps (issue 12, part 3): time, peak memory, candidates, exact gaps.
+
+For each map in examples/maps/ (the nav2 warehouse, the TurtleBot3 world and the AWS small
+house SLAM maps; sources and licences beside them) this runs ``beaconnav place`` as a child
+process (so its peak resident memory is the child's own ``ru_maxrss``):
+
+* 16 beacons, the default (route) objective and ``best``: the goal is <= 2 min, <= 2 GB;
+* 8 beacons, ``--objective paper --algorithm exact --time-limit 60``: proven, or the gap;
+* 8 beacons, ``--objective paper --algorithm best``: exact must never be worse.
+
+It reports the candidate counts after each cleaning step (from place's summary line), CPU
+and wall seconds and peak RSS. Results: bench/results/real_maps.md.
+
+    python -m bench.bench_real_maps [--only WORD] [--out FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "bench" / "results" / "real_maps.md"
+MAPS = ROOT / "examples" / "maps"
+#: (label, folder/stem under examples/maps)
+REAL: tuple[tuple[str, str], ...] = (
+    ("TurtleBot3 world (SLAM, 384 x 384 px, 0.05 m)", "turtlebot3-world/turtlebot3_world"),
+    ("AWS small house (SLAM, 500 x 500 px, 0.05 m)", "aws-small-house/small_house"),
+    ("nav2 warehouse (1006 x 1674 px, 0.03 m)", "nav2-warehouse/warehouse"),
+)
+RUNS: tuple[tuple[str, int, list[str]], ...] = (
+    ("route, best, 16", 16, []),
+    ("paper, best, 8", 8, ["--objective", "paper", "--algorithm", "best"]),
+    (
+        "paper, exact 60 s, 8",
+        8,
+        ["--objective", "paper", "--algorithm", "exact", "--time-limit", "60"],
+    ),
+)
+SUMMARY = re.compile(
+    r"(?P<grid>\d+) grid corners, (?P<real>\d+) on real walls, (?P<simple>\d+) after staircase "
+    r"simplification, (?P<near>\d+) near the route -> (?P<poses>\d+) poses, (?P<heard>\d+) hear"
+)
+
+
+def place(map_file: Path, route: Path, beacons: int, extra: list[str], out: Path) -> dict[str, Any]:
+    """One ``beaconnav place`` child: its numbers, CPU / wall time and peak RSS."""
+    argv = [sys.executable, "-m", "beaconnav", "place", "--map", str(map_file), "--path",
+            str(route), "--beacons", str(beacons), "--seed", "1", "--no-progress", *extra,
+            "--out", str(out)]  # fmt: skip
+    with tempfile.TemporaryFile("w+") as stdout, tempfile.TemporaryFile("w+") as stderr:
+        wall = time.perf_counter()
+        child = subprocess.Popen(argv, stdout=stdout, stderr=stderr, text=True)
+        # wait4: this child's own rusage (peak RSS in KiB on Linux), not the children's max.
+        _, status, usage = os.wait4(child.pid, 0)
+        child.returncode = os.waitstatus_to_exitcode(status)
+        wall_s = time.perf_counter() - wall
+        stdout.seek(0)
+        stderr.seek(0)
+        out_text, err_text = stdout.read(), stderr.read()
+    if child.returncode != 0:
+        raise RuntimeError(err_text.strip() or f"exit {child.returncode}")
+    score = yaml.safe_load(out.read_text(encoding="utf-8"))["score"]
+    counts = SUMMARY.search(out_text)
+    return {
+        "cpu_s": usage.ru_utime + usage.ru_stime,
+        "wall_s": wall_s,
+        "peak_rss_mb": usage.ru_maxrss / 1024.0,
+        "utility": float(score["utility"]),
+        "gap": score.get("gap"),
+        "route": score.get("route"),
+        "counts": counts.groupdict() if counts else {},
+        "summary": out_text.strip(),
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", action="append", help="maps whose label contains this")
+    parser.add_argument("--out", default=str(RESULTS))
+    args = parser.parse_args(argv)
+    lines = [
+        "| map | run | mounting points: grid corners / real walls / simplified / near route "
+        "| poses / heard | utility | gap | worst (cm) / longest blind (m) | CPU / wall (s) "
+        "| peak RSS (MB) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, stem in REAL:
+            if args.only and not any(word in label for word in args.only):
+                continue
+            folder, name = MAPS / Path(stem).parent, Path(stem).name
+            for run_label, beacons, extra in RUNS:
+                out = Path(tmp) / f"{name}-{beacons}-{len(extra)}.yaml"
+                try:
+                    m = place(folder / f"{name}.yaml", folder / f"{name}-route.yaml", beacons,
+                              extra, out)  # fmt: skip
+                except RuntimeError as error:
+                    lines.append(f"| {label} | {run_label} | failed: {error} | | | | | | |")
+                    continue
+                c = m["counts"]
+                route = m["route"]
+                route_text = (
+                    f"{100 * route['worst_m']:.1f} / {route['longest_blind_m']:.2f}"
+                    if route
+                    else ""
+                )
+                gap = "" if m["gap"] is None else f"{100 * m['gap']:.2f} %"
+                lines.append(
+                    f"| {label} | {run_label} | {c.get('grid')} / {c.get('real')} / "
+                    f"{c.get('simple')} / {c.get('near')} | {c.get('poses')} / {c.get('heard')} "
+                    f"| {m['utility']:.2f} | {gap} | {route_text} | {m['cpu_s']:.0f} / "
+                    f"{m['wall_s']:.0f} | {m['peak_rss_mb']:.0f} |"
+                )
+                print(lines[-1], flush=True)
+    load = os.getloadavg()[0]
+    text = (
+        "# Placement on real ROS maps (bench/bench_real_maps.py)\n\n"
+        f"`python -m bench.bench_real_maps`; load average at the end {load:.1f} on 2 shared "
+        "cores, so wall seconds carry other people's work; CPU seconds are the place "
+        "command's own. Peak RSS: `ru_maxrss` of each place child (`os.wait4`).\n\n"
+        + "\n".join(lines)
+        + "\n"
+    )
+    Path(args.out).write_text(text, encoding="utf-8")
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,89 @@
+"""Where fresh particles come from: the annuli around the beacons heard recently.
+
+Augmented MCL (Thrun et al., *Probabilistic Robotics*, table 8.3) replaces part of the set
+when the short-term average likelihood drops below the long-term one. Drawing those particles
+uniformly over the map wastes nearly all of them on a large map, and a uniform draw that
+happens to land while tracking is good drags the estimate away. Here they are drawn where the
+recent ranges put the robot:
+
+1. candidates on the annulus of one recent range (a beacon, radius = the horizontal range,
+   width = its sigma), each beacon's annulus in turn;
+2. each candidate weighted by how well it explains *all* recent ranges (the Gaussian part of
+   the range model with sigma widened by how far the robot may have moved since the range
+   was taken, plus a floor so one bad range cannot veto a candidate), and by the map's free
+   space;
+3. ``count`` of them resampled by weight, any heading.
+
+With three or more consistent ranges the weight concentrates where the annuli cross (the
+lateration solutions, both of a mirror pair); with one or two it spreads along the arcs, which
+is exactly what those ranges know. Only with no recent range at all does it fall back to
+uniform free space.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from beaconnav._types import FloatArray
+from beaconnav.localize.coverage import BeaconTable
+from beaconnav.localize.maps import FreeSpaceSampler
+from beaconnav.localize.resample import systematic
+
+
+@dataclass(frozen=True)
+class RecentRange:
+    index: int
+    range_m: float
+    sigma_m: float
+    t_s: float
+
+
+def annulus_poses(
+    recent: Sequence[RecentRange],
+    now_s: float,
+    beacons: BeaconTable,
+    free_space: FreeSpaceSampler,
+    count: int,
+    rng: np.random.Generator,
+    height_m: FloatArray | None = None,
+    motion_m_per_s: float = 0.5,
+    candidates_per_particle: int = 4,
+    floor: float = 1e-3,
+) -> FloatArray:
+    """``(count, 3)`` poses drawn from the annuli of ``recent`` ranges (see module doc)."""
+    if not recent:
+        xy = free_space.sample(count, rng)
+        return np.column_stack((xy, rng.uniform(-math.pi, math.pi, count)))
+    total = max(candidates_per_particle * count, 2000)
+    centres = np.array([[beacons.x_m[r.index], beacons.y_m[r.index]] for r in recent])
+    heights = np.array(
+        [0.0 if height_m is None else float(height_m[r.index]) for r in recent], dtype=np.float64
+    )
+    measured = np.array([r.range_m for r in recent])
+    horizontal = np.sqrt(np.maximum(measured * measured - heights * heights, 0.0))
+    age = np.maximum(now_s - np.array([r.t_s for r in recent]), 0.0)
+    sigma = np.hypot(np.array([r.sigma_m for r in recent]), motion_m_per_s * age)
+    which = rng.integers(0, len(recent), total)
+    radius = np.abs(horizontal[which] + sigma[which] * rng.standard_normal(total))
+    bearing = rng.uniform(-math.pi, math.pi, total)
+    points = centres[which] + radius[:, None] * np.column_stack((np.cos(bearing), np.sin(bearing)))
+    log_weight = np.zeros(total)
+    for k in range(len(recent)):
+        predicted = np.sqrt(np.sum((points - centres[k]) ** 2, axis=1) + heights[k] ** 2)
+        z = (measured[k] - predicted) / sigma[k]
+        log_weight += np.log(np.exp(-0.5 * z * z) + floor)
+    free = free_space.area.is_free(points)
+    if not free.any():
+        xy = free_space.sample(count, rng)
+        return np.column_stack((xy, rng.uniform(-math.pi, math.pi, count)))
+    log_weight[~free] = -np.inf
+    weights = np.exp(log_weight - np.max(log_weight))
+    weights /= weights.sum()
+    chosen = points[systematic(weights, count, rng)]
+    # A little spread so copies of one candidate do not stay identical.
+    chosen += rng.normal(0.0, 0.25 * float(np.min(sigma)), chosen.shape)
+    return np.column_stack((chosen, rng.uniform(-math.pi, math.pi, count)))

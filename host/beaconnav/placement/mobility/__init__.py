@@ -1,0 +1,1 @@
+"""Route-based placement (Montelo & Chen): scenarios, route heat maps, the min-max objective."""

@@ -1,0 +1,36 @@
+"""The robot image's temperature path in the firmware simulator: the scene's air temperature
+sets both the speed of sound and the TMP36 voltage on A0, and the scene's AVCC the ADC
+reference, which the firmware measures against the 1.1 V bandgap. At 0 C and 35 C, with AVCC at
+4.7 V and 5.1 V (a USB-powered Mega), a beacon 3 m away is ranged within 10 mm.
+
+simavr's bandgap reads exactly 1.100 V, the firmware's default stored constant: a board whose
+bandgap is off (1.0..1.2 V per the datasheet) is not simulated here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tests.boards.sim.simrun import run_sim, static_scene
+
+TOLERANCE_MM = 10.0
+
+
+@pytest.mark.parametrize("temperature_c", [0.0, 35.0])
+@pytest.mark.parametrize("avcc_v", [4.7, 5.1])
+def test_that_a_3_m_range_holds_at_any_temperature_and_supply(
+    sim_binary: Path, avr_out: Path, tmp_path: Path, temperature_c: float, avcc_v: float
+) -> None:
+    scene = static_scene(
+        [{"id": 1, "x": 3.0, "y": 0.0, "theta_deg": 180.0}],
+        temperature_c=temperature_c,
+        robot={"avcc_v": avcc_v, "schedule": [1, 0, 0, 0, 0, 0, 0, 0]},
+    )
+    run = run_sim(sim_binary, avr_out, scene, tmp_path, 1.3)
+    ranges = run.of_type("RANGE")
+    assert len(ranges) >= 15
+    assert all(abs(r["range_mm"] - 3000.0) <= TOLERANCE_MM for r in ranges), ranges
+    # The firmware measured the temperature (TMP36 through the bandgap-measured AVCC).
+    assert all(abs(r["temperature_cC"] - temperature_c * 100) <= 50 for r in ranges)

@@ -1,0 +1,6 @@
+"""Lets the board-link tests import their fake board (``fake_board``)."""
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))

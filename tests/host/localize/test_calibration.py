@@ -1,0 +1,122 @@
+"""Self-calibration: a range scale and per-beacon offsets estimated with the pose, written into
+the deployment's one calibration block, and never applied twice."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from localize_helpers import ring_deployment_8, world_run
+
+from beaconnav.deployment import RangeCalibration, load_deployment, save_deployment
+from beaconnav.ingest.events import Event, OdometryEvent, RangeEvent
+from beaconnav.localize.calibration import compose, correct_ranges, distort_ranges
+from beaconnav.localize.filter import LocalizerConfig
+from beaconnav.localize.runner import Localizer
+from beaconnav.localize.sensor import RangeNoise
+from beaconnav.motion import OdometryNoise
+from beaconnav.sim import SimRangeNoise, WorldRun
+
+#: Odometry better than 1 % per step (the premise: odometry carries the metric scale).
+GOOD_ODOMETRY = OdometryNoise(alpha1=0.001, alpha2=0.0001, alpha3=0.0001, alpha4=0.0001)
+OFFSETS_M = {1: 0.05, 2: -0.03, 3: 0.0, 4: 0.08, 5: -0.05, 6: 0.02, 7: 0.0, 8: 0.04}
+SEVEN_PERCENT_LONG = RangeCalibration(1.07, OFFSETS_M)
+
+
+def _run(loops: int, seed: int = 1) -> WorldRun:
+    loop = [(3.0, 1.0), (3.0, 3.0), (1.0, 3.0), (1.0, 1.0)]
+    return world_run(
+        ring_deployment_8(),
+        [(1.0, 1.0)] + loop * loops,
+        seed=seed,
+        odometry=GOOD_ODOMETRY,
+        ranges=SimRangeNoise(sigma0_m=0.01),
+    )
+
+
+def _track(run: WorldRun, events: list[Event], calibrate: bool) -> tuple[Localizer, float]:
+    config = LocalizerConfig(
+        n_particles=1000,
+        calibrate=calibrate,
+        ranges=RangeNoise(sigma0_m=0.01, sigma_per_m=0.0, z_max_m=10.0),
+        odometry=GOOD_ODOMETRY,
+    )
+    start = run.poses_at([0.0])[0]
+    localizer = Localizer(
+        ring_deployment_8(), config=config, seed=2, initial_pose=(start[0], start[1], start[2])
+    )
+    errors = []
+    for event in events:
+        estimate = localizer.feed(event)
+        if estimate is not None and estimate.t_s > 20.0:
+            true = run.poses_at([estimate.t_s])[0]
+            errors.append(math.hypot(estimate.x_m - true[0], estimate.y_m - true[1]))
+    return localizer, float(np.sqrt(np.mean(np.square(errors))))
+
+
+def test_that_seven_percent_long_ranges_are_calibrated_to_within_one_percent() -> None:
+    run = _run(loops=3)  # about 100 s of driving
+    events = list(distort_ranges(run.events(), SEVEN_PERCENT_LONG))
+    calibrated, calibrated_rmse = _track(run, events, calibrate=True)
+    mean, covariance = calibrated.filter.calibration_estimate()
+    assert abs(mean[0] - 1.07) < 0.01 * 1.07
+    assert math.sqrt(covariance[0, 0]) < 0.01
+    offsets = dict(zip(calibrated.beacons.ids.tolist(), mean[1:].tolist(), strict=True))
+    for beacon_id, offset_m in OFFSETS_M.items():
+        assert offsets[beacon_id] == pytest.approx(offset_m, abs=0.03)
+    _plain, plain_rmse = _track(run, events, calibrate=False)
+    assert calibrated_rmse < plain_rmse
+
+
+def test_that_correcting_undoes_distorting_and_blocks_compose() -> None:
+    events: list[Event] = [
+        RangeEvent(0.0, 4, 0, 2.0, math.nan, 0, 0),
+        OdometryEvent(0.1, 0.1, 0.0, 0.0),
+        RangeEvent(0.2, 9, 0, 3.0, math.nan, 0, 0, sigma_m=0.07),
+    ]
+    back = list(correct_ranges(distort_ranges(events, SEVEN_PERCENT_LONG), SEVEN_PERCENT_LONG))
+    for before, after in zip(events, back, strict=True):
+        if isinstance(before, RangeEvent):
+            assert isinstance(after, RangeEvent)
+            assert after.range_m == pytest.approx(before.range_m)
+        else:
+            assert after == before
+    first = RangeCalibration(1.02, {4: 0.01})
+    second = RangeCalibration(1.05, {4: 0.03, 9: -0.02})
+    both = compose(first, second, "test")
+    once = list(distort_ranges(distort_ranges(events, second), first))
+    together = list(distort_ranges(events, both))
+    for a, b in zip(once, together, strict=True):
+        assert getattr(a, "range_m", 0.0) == pytest.approx(getattr(b, "range_m", 0.0))
+
+
+def test_that_a_written_calibration_is_applied_once_by_the_next_run(tmp_path: Path) -> None:
+    run = _run(loops=3)
+    events = list(distort_ranges(run.events(), SEVEN_PERCENT_LONG))
+    localizer, _rmse = _track(run, events, calibrate=True)
+    mean, _cov = localizer.filter.calibration_estimate()
+    ids = localizer.beacons.ids.tolist()
+    estimated = RangeCalibration(float(mean[0]), dict(zip(ids, mean[1:].tolist(), strict=True)))
+    deployment = replace(ring_deployment_8(), calibration=estimated)
+    path = tmp_path / "site.yaml"
+    save_deployment(path, deployment)
+    calibrated_site = load_deployment(path)
+    assert calibrated_site.calibration == estimated
+    # The next run reads the block, corrects the ranges with it and finds (almost) nothing
+    # left to correct: the residual scale is near 1, not near 1.07 again or 1.07^2.
+    config = LocalizerConfig(
+        n_particles=1000,
+        calibrate=True,
+        ranges=RangeNoise(sigma0_m=0.01, sigma_per_m=0.0, z_max_m=10.0),
+        odometry=GOOD_ODOMETRY,
+    )
+    start = run.poses_at([0.0])[0]
+    again = Localizer(calibrated_site, config=config, seed=3, initial_pose=tuple(start))
+    for event in events:
+        again.feed(event)
+    residual, _cov = again.filter.calibration_estimate()
+    assert abs(residual[0] - 1.0) < 0.005
+    assert float(np.max(np.abs(residual[1:]))) < 0.02
