@@ -669,6 +669,10 @@ int main(int argc, char** argv) {
     if (opt.realtime) {
       const double ahead = sim_cycles_to_s(g_clock.now) - (wall_s() - wall_start);
       if (ahead > 0.002) {
+        /* While it waits for the wall clock, what it wrote so far reaches the files: a test
+         * (or a person) can follow --truth-out and --frames-out as the run goes on. */
+        if (g_truth != NULL) fflush(g_truth);
+        if (g_frames != NULL) fflush(g_frames);
         struct timespec ts = {0, (long)(ahead * 1e9)};
         nanosleep(&ts, NULL);
       }

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import subprocess
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -75,3 +76,54 @@ def run_sim(
     assert not decoder.errors, decoder.errors
     truth = [json.loads(line) for line in truth_file.read_text().splitlines()]
     return SimRun(frames=frames, truth=truth, stderr=proc.stderr)
+
+
+def start_realtime_sim(
+    binary: Path,
+    avr_out: Path,
+    scene: dict[str, Any],
+    directory: Path,
+    duration_s: float,
+) -> tuple[subprocess.Popen[str], Path]:
+    """beaconnav-sim paced to the wall clock with the robot's UART as a pty; returns the
+    process and the pty's path once it exists. Its frames and truth go to directory/
+    frames.bin and truth.jsonl (flushed as the run goes on, see `truth_time_s`)."""
+    scene_file, link = directory / "scene.yaml", directory / "robot.tty"
+    scene_file.write_text(yaml.safe_dump(scene, sort_keys=False))
+    sim = subprocess.Popen(
+        [
+            str(binary),
+            *("--scene", str(scene_file), "--duration-s", str(duration_s)),
+            *("--robot-elf", str(avr_out / "robot" / "robot.elf")),
+            *("--beacon-elf", str(avr_out / "beacon" / "beacon.elf")),
+            *("--pty-link", str(link), "--realtime"),
+            *("--frames-out", str(directory / "frames.bin")),
+            *("--truth-out", str(directory / "truth.jsonl")),
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    give_up = time.monotonic() + 120
+    while not link.exists():
+        if sim.poll() is not None or time.monotonic() > give_up:
+            sim.kill()
+            raise AssertionError(f"no pty from beaconnav-sim: {sim.communicate()[1]}")
+        time.sleep(0.05)
+    return sim, link
+
+
+def truth_time_s(truth_file: Path) -> float:
+    """The simulated time of the last complete --truth-out line so far (0 before the first)."""
+    if not truth_file.exists():
+        return 0.0
+    lines = [line for line in truth_file.read_text().split("\n")[:-1] if line]
+    return float(json.loads(lines[-1])["t"]) if lines else 0.0
+
+
+def read_run(directory: Path) -> SimRun:
+    """What a finished `start_realtime_sim` run wrote."""
+    decoder = StreamDecoder()
+    frames = list(decoder.feed((directory / "frames.bin").read_bytes()))
+    assert not decoder.errors, decoder.errors
+    lines = (directory / "truth.jsonl").read_text().splitlines()
+    return SimRun(frames=frames, truth=[json.loads(line) for line in lines], stderr="")
