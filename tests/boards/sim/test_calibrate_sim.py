@@ -45,8 +45,14 @@ def scene() -> dict[str, object]:
         [{"id": 1, "x": 0.0, "y": 0.0, "theta_deg": 0.0}],
         temperature_c=TEMPERATURE_C,
         robot={"schedule": [1, 0, 0, 0, 0, 0, 0, 0]},
-        trajectory=[at(0.0, NEAR_M), at(2.4, NEAR_M), at(2.7, FAR_M), at(5.6, FAR_M),
-                    at(5.9, NEAR_M), at(DURATION_S, NEAR_M)],
+        trajectory=[
+            at(0.0, NEAR_M),
+            at(2.4, NEAR_M),
+            at(2.7, FAR_M),
+            at(5.6, FAR_M),
+            at(5.9, NEAR_M),
+            at(DURATION_S, NEAR_M),
+        ],
         noise={
             "jitter_us": 0,
             "nlos_extra_us": 0,
