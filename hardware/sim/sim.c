@@ -29,6 +29,7 @@
 #include "scene.h"
 #include "sim_clock.h"
 #include "srf04.h"
+#include "timer_modes.h"
 
 /* Longest stretch any board runs ahead before the others catch up. Every effect one board has on
  * another takes longer than this (a packet: 130 us settle + air time; a burst: >= 0.3 m of
@@ -320,6 +321,7 @@ static void make_board(board_t* board, const char* elf, const char* mcu) {
   board->mcu = mcu;
   avr_init(board->avr);
   board->avr->frequency = 16000000;
+  timer_modes_install(board->avr);
   fflush(stdout);
   const int saved = dup(STDOUT_FILENO);
   const int devnull = open("/dev/null", O_WRONLY);
