@@ -610,6 +610,7 @@ int main(int argc, char** argv) {
   for (int i = 1; i < g_n_boards; ++i) g_boards[i].powered = 1;
 
   const uint64_t robot_on = sim_s_to_cycles(g_scene.robot_on_s);
+  const double robot_boot_s = opt.robot_bootloader != NULL ? 2.0 : 0.0;
   int any_schedule = 0;
   uint8_t schedule[8] = {0};
   for (int i = 0; i < 8; ++i) {
@@ -621,8 +622,11 @@ int main(int argc, char** argv) {
     const size_t len =
         sim_frame_config(0x5200, (uint16_t)g_scene.robot_slot_us, schedule, frame, sizeof frame);
     if (len == 0) die("%s: robot.schedule cannot be encoded as CONFIG", g_scene.path);
-    /* After the robot's setup() (its Serial is up within milliseconds of power-on). */
-    queue_uart(g_robot, frame, len, robot_on + sim_s_to_cycles(0.05));
+    /* After the robot's setup() (its Serial is up within milliseconds of power-on). Behind a
+     * bootloader, after its upload wait, as a host does after opening the port: the Mega's
+     * stk500v2 takes any byte in its first second for an upload and then ignores the line until
+     * it has been silent for seconds, so a CONFIG sent at once is lost (README). */
+    queue_uart(g_robot, frame, len, robot_on + sim_s_to_cycles(robot_boot_s + 0.05));
   }
   if (opt.uart_in != NULL) {
     FILE* in = fopen(opt.uart_in, "rb");
@@ -630,7 +634,7 @@ int main(int argc, char** argv) {
     uint8_t bytes[1024];
     const size_t len = fread(bytes, 1, sizeof bytes, in);
     fclose(in);
-    queue_uart(g_robot, bytes, len, robot_on + sim_s_to_cycles(0.5));
+    queue_uart(g_robot, bytes, len, robot_on + sim_s_to_cycles(robot_boot_s + 0.5));
   }
   if (opt.pty_link != NULL) open_pty(opt.pty_link);
 

@@ -39,6 +39,8 @@ ALLOWED: tuple[tuple[tuple[str, ...], str, str], ...] = (
         (
             "docs/firmware.md",
             "hardware/BUILD.md",
+            "hardware/sim/README.md",
+            "hardware/sim/sim.mk",
             "platformio.ini",
             "tests/boards/test_platformio_ini.py",
         ),

@@ -1,5 +1,7 @@
 """A stuck main loop injected into the real images (scene event `hang`): the watchdog resets
-the board and it comes back ranging; behind the Pro Mini's stock bootloader (ATmegaBOOT, no
+the board and it comes back ranging, through the bootloaders a builder burns (Optiboot on the
+beacon, built by `make sim` from Debian's optiboot.c; the Mega 2560's stk500v2 from Debian's
+arduino-core-avr) and without one; behind the Pro Mini's stock bootloader (ATmegaBOOT, no
 WATCHDOG_MODS) the beacon instead resets inside the bootloader forever (docs/firmware.md,
 "Bootloader: the beacon needs Optiboot")."""
 
@@ -8,6 +10,7 @@ from __future__ import annotations
 import itertools
 import re
 import subprocess
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -17,6 +20,8 @@ from tests.boards.sim.simrun import SimRun, run_sim, static_scene
 BOOTLOADERS = Path("/usr/share/arduino/hardware/arduino/avr/bootloaders")
 STOCK_PRO_MINI = BOOTLOADERS / "atmega" / "ATmegaBOOT_168_atmega328.hex"
 OPTIBOOT = BOOTLOADERS / "optiboot" / "optiboot_atmega328.hex"
+MEGA_STK500V2 = BOOTLOADERS / "stk500v2" / "stk500boot_v2_mega2560.hex"
+STOCK_MEGA_1280 = BOOTLOADERS / "atmega" / "ATmegaBOOT_168_atmega1280.hex"
 BEACONS = [
     {"id": 1, "x": 1.0, "y": 0.0, "theta_deg": 180.0},
     {"id": 2, "x": 0.0, "y": 2.0, "theta_deg": -90.0},
@@ -47,30 +52,66 @@ def range_times_s(run: SimRun, beacon_id: int) -> list[float]:
     return times
 
 
-@pytest.fixture(scope="module")
-def hang_run(sim_binary: Path, avr_out: Path, tmp_path_factory: pytest.TempPathFactory) -> SimRun:
+@dataclass(frozen=True)
+class HangRun:
+    run: SimRun
+    beacon_hang_s: float
+
+
+def optiboot(sim_binary: Path) -> Path:
+    """The Optiboot image `make sim` builds beside the simulator (hardware/sim/sim.mk)."""
+    return sim_binary.parent / "bootloaders" / "optiboot_atmega328.hex"
+
+
+@pytest.fixture(scope="module", params=["no bootloader", "Optiboot and stk500v2"])
+def hang(
+    request: pytest.FixtureRequest,
+    sim_binary: Path,
+    avr_out: Path,
+    tmp_path_factory: pytest.TempPathFactory,
+) -> HangRun:
+    if request.param == "no bootloader":
+        beacon_hang_s, robot_hang_s, duration_s, args = 1.0, 2.6, 4.6, ()
+    else:
+        if not MEGA_STK500V2.exists():
+            pytest.skip(f"{MEGA_STK500V2} (Debian arduino-core-avr) not installed")
+        # Behind bootloaders the simulator talks to the boards 2 s after power-on, after the
+        # bootloaders' upload wait (as a host does after opening the port), so later hangs. The
+        # robot comes back about 0.84 s later than without one: stk500v2 calls the application
+        # with EIND = 1 (eicall to 0x20000), the chip slides through erased flash back into the
+        # bootloader, which now sees no WDRF and waits for an upload first (README).
+        beacon_hang_s, robot_hang_s, duration_s = 3.5, 5.2, 8.2
+        args = (
+            "--beacon-bootloader",
+            str(optiboot(sim_binary)),
+            "--robot-bootloader",
+            str(MEGA_STK500V2),
+        )
     events = [
-        {"t": 1.0, "beacon": 2, "action": "hang"},
-        {"t": 2.6, "robot": True, "action": "hang"},
+        {"t": beacon_hang_s, "beacon": 2, "action": "hang"},
+        {"t": robot_hang_s, "robot": True, "action": "hang"},
     ]
     scene = static_scene(BEACONS, robot=ROBOT, events=events)
-    return run_sim(sim_binary, avr_out, scene, tmp_path_factory.mktemp("hang"), 4.6)
+    directory = tmp_path_factory.mktemp("hang")
+    return HangRun(run_sim(sim_binary, avr_out, scene, directory, duration_s, *args), beacon_hang_s)
 
 
-def test_that_a_hung_beacon_is_reset_by_its_watchdog_and_ranges_again(hang_run: SimRun) -> None:
+def test_that_a_hung_beacon_is_reset_by_its_watchdog_and_ranges_again(hang: HangRun) -> None:
+    hang_run = hang.run
     assert resets(hang_run, "beacon 2") == 1
     times = range_times_s(hang_run, 2)
     gaps = [b - a for a, b in itertools.pairwise(times)]
     # 100 ms between its pings while healthy; one gap of about the watchdog's 2 x 500 ms.
     assert max(gaps) > 0.8
     assert sum(gap > 0.3 for gap in gaps) == 1
-    before = [t for t in times if t < 1.0]
+    before = [t for t in times if t < hang.beacon_hang_s]
     assert len(before) >= 8 and len(times) - len(before) >= 8
 
 
 def test_that_a_hung_robot_is_reset_by_its_watchdog_says_so_and_ranges_again(
-    hang_run: SimRun,
+    hang: HangRun,
 ) -> None:
+    hang_run = hang.run
     assert resets(hang_run, "robot") == 1
     causes = [s["reset_cause"] for s in hang_run.of_type("STATUS")]
     assert causes[0] != WATCHDOG and causes[-1] == WATCHDOG
@@ -100,12 +141,42 @@ def test_that_behind_the_stock_pro_mini_bootloader_a_hung_beacon_resets_forever(
     assert max(range_times_s(run, 1)) > 5.5  # the other beacon goes on
 
 
+def test_that_behind_the_stock_mega_1280_bootloader_a_hung_robot_resets_forever(
+    sim_binary: Path, avr_out: Path, tmp_path: Path
+) -> None:
+    if not STOCK_MEGA_1280.exists():
+        pytest.skip(f"{STOCK_MEGA_1280} (Debian arduino-core-avr) not installed")
+    scene = static_scene(BEACONS, robot=ROBOT, events=[{"t": 3.0, "robot": True, "action": "hang"}])
+    run = run_sim(
+        sim_binary,
+        avr_out,
+        scene,
+        tmp_path,
+        5.5,
+        "--robot-elf",
+        str(avr_out / "robot_1280" / "robot_1280.elf"),
+        "--robot-mcu",
+        "atmega1280",
+        "--robot-bootloader",
+        str(STOCK_MEGA_1280),
+    )
+    # The same ATmegaBOOT without WATCHDOG_MODS as the Pro Mini's (docs/firmware.md): the
+    # 1280 board ranges until the hang, then resets in its bootloader and never reports again.
+    assert resets(run, "robot") >= 50
+    statuses = run.of_type("STATUS")
+    assert statuses and all(s["reset_cause"] != WATCHDOG for s in statuses)
+    uptimes = [s["uptime_ms"] for s in statuses]
+    assert uptimes == sorted(uptimes)  # no second start
+    assert len(run.of_type("RANGE")) >= 10
+
+
 def test_that_debians_optiboot_hex_is_refused_it_does_not_fit_the_328p(
     sim_binary: Path, avr_out: Path, tmp_path: Path
 ) -> None:
     # Debian's arduino-core-avr builds optiboot_atmega328.hex with its avr-gcc into 532 bytes:
-    # the last 20 lie beyond the 328P's 32 KB (0x8000..0x8013), so it cannot be the board's
-    # bootloader (avrdude refuses it too); a builder burns the Arduino/PlatformIO Optiboot.
+    # its code runs over the version word at 0x7FFE and its last 20 bytes lie beyond the 328P's
+    # 32 KB (0x8000..0x8013), so it cannot be the board's bootloader (avrdude refuses it too); a
+    # builder burns the Arduino/PlatformIO Optiboot, the simulator the one `make sim` builds.
     if not OPTIBOOT.exists():
         pytest.skip(f"{OPTIBOOT} (Debian arduino-core-avr) not installed")
     scene = tmp_path / "scene.yaml"
@@ -131,3 +202,16 @@ def test_that_debians_optiboot_hex_is_refused_it_does_not_fit_the_328p(
     )
     assert proc.returncode == 2
     assert "does not fit this chip's flash" in proc.stderr
+
+
+def test_that_the_optiboot_make_sim_builds_fits_the_512_byte_boot_section(sim_binary: Path) -> None:
+    data: dict[int, int] = {}
+    for line in optiboot(sim_binary).read_text().splitlines():
+        count, address, kind = int(line[1:3], 16), int(line[3:7], 16), int(line[7:9], 16)
+        if kind == 0:
+            data.update((address + i, int(line[9 + 2 * i : 11 + 2 * i], 16)) for i in range(count))
+    # BOOTSZ = 11 (hfuse 0xDE): 256 words at 0x7E00, where BOOTRST starts the chip.
+    assert min(data) == 0x7E00 and max(data) == 0x7FFF
+    assert (data[0x7FFE], data[0x7FFF]) == (4, 4)  # Optiboot 4.4's version word
+    code_end = max(a for a in data if a < 0x7FFE)
+    assert code_end < 0x7FFE
