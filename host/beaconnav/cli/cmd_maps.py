@@ -20,7 +20,7 @@ from beaconnav.maps.mapio import MAP_FORMATS, load_map, map_input_files, save_ma
 from beaconnav.maps.paths import load_path, sample_path, save_path
 from beaconnav.maps.random_map import RandomMapSpec, generate_random_map
 from beaconnav.placement.candidates import MountingPoint, save_mounting_points
-from beaconnav.placement.inputs import writing
+from beaconnav.placement.inputs import add_wall_arguments, walls_from_arguments, writing
 
 #: Hallway cells of a random map, per side (the paper's maps are about 14 x 9).
 MAX_GRID_CELLS = 1000
@@ -63,6 +63,7 @@ def register(subparsers: Any) -> None:
     show.add_argument("--path")
     show.add_argument("--candidates", action="store_true", help="mark wall-corner candidates")
     show.add_argument("--png", required=True)
+    add_wall_arguments(show)
     add_budget_arguments(show, "max_cells", "max_samples")
     show.set_defaults(func=with_budget(run_show))
 
@@ -129,7 +130,14 @@ def run_show(args: argparse.Namespace) -> int:
     )
     plan = load_map(args.map)
     sampled = sample_path(plan, load_path(args.path)) if args.path else None
-    corners = corner_candidates(plan).location_xy if args.candidates else None
+    walls = walls_from_arguments(args)
+    corners = (
+        corner_candidates(
+            plan, min_wall_area_m2=walls.min_wall_area_m2, tolerance_m=walls.tolerance_m
+        ).location_xy
+        if args.candidates
+        else None
+    )
     render_png(
         plan,
         Path(args.png),

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from beaconnav._types import BoolArray
 from beaconnav.cli.argtypes import (
     add_budget_arguments,
     add_engine_arguments,
@@ -37,11 +38,13 @@ from beaconnav.placement.decompose import DEFAULT_BOUND_S, DEFAULT_REGION_M
 from beaconnav.placement.inputs import (
     Inputs,
     add_model_arguments,
+    add_wall_arguments,
     candidates_for,
     load_inputs,
     model_from_arguments,
     problem_for,
     relative_to,
+    walls_from_arguments,
     writing,
 )
 from beaconnav.placement.problem import PlacementProblem, class_fractions
@@ -234,6 +237,7 @@ def register(subparsers: Any) -> None:
     )
     add_engine_arguments(large, "in-process below 16 regions, else one per CPU")
     add_model_arguments(parser)
+    add_wall_arguments(parser)
     add_budget_arguments(parser, "max_cells", "max_samples", "max_memory_mb")
     parser.set_defaults(func=with_budget(run))
 
@@ -377,6 +381,7 @@ def run(args: argparse.Namespace) -> int:
         )
     started = time.perf_counter()
     inputs = load_inputs(args.map, args.path, model, args.sample_spacing_m)
+    inputs.walls = walls_from_arguments(args)
     if args.heatmap:
         from dataclasses import replace
 
@@ -531,7 +536,7 @@ def run(args: argparse.Namespace) -> int:
                 evaluations=routed.evaluations,
             )
         elif args.region_m is not None:
-            solution = solve_on_regions(problem, args, engine)
+            solution = solve_on_regions(problem, args, engine, conflict)
         else:
             solution = solve(
                 problem,
@@ -629,11 +634,18 @@ def placed_deployment(
 
 
 def solve_on_regions(
-    problem: PlacementProblem, args: argparse.Namespace, engine: EngineChoice
+    problem: PlacementProblem,
+    args: argparse.Namespace,
+    engine: EngineChoice,
+    conflict: BoolArray,
 ) -> Solution:
     """``--region-m``: :func:`beaconnav.placement.decompose.solve_decomposed`, each region's
-    result printed to stderr as it finishes."""
+    result printed to stderr as it finishes; then ``--min-spacing-m`` is restored over the
+    whole floor (:func:`beaconnav.placement.search.respace`: the regions are solved apart, so
+    beacons of two regions can end up closer than the spacing)."""
     from beaconnav.placement.decompose import Region, RegionResult, solve_decomposed
+    from beaconnav.placement.exact import relative_gap
+    from beaconnav.placement.search import respace
 
     def streamed(region: Region, result: RegionResult) -> None:
         bound = "" if result.upper_bound is None else f", bound {result.upper_bound:.3f}"
@@ -668,11 +680,24 @@ def solve_on_regions(
         f"({times['bound_s']:.1f} s)",
         file=sys.stderr,
     )
+    chosen, utility, gap = decomposed.chosen, decomposed.utility, decomposed.gap
+    spaced = respace(problem, chosen, args.beacons, conflict)
+    if spaced != chosen:
+        utility = float(problem.evaluate(spaced))
+        # The floor's bound ignores the spacing, which only removes placements: still a bound.
+        if decomposed.upper_bound is not None:
+            gap = relative_gap(utility, max(decomposed.upper_bound, utility))
+        print(
+            f"--min-spacing-m {args.min_spacing_m:g}: stitched beacons closer than that "
+            f"re-placed over the floor -> {utility:.3f}",
+            file=sys.stderr,
+        )
+        chosen = spaced
     return Solution(
-        chosen=decomposed.chosen,
-        utility=decomposed.utility,
+        chosen=chosen,
+        utility=utility,
         upper_bound=decomposed.upper_bound,
-        gap=decomposed.gap,
+        gap=gap,
         algorithm=f"regions+{args.algorithm}",
         runtime_s=times["total_s"],
         evaluations=0,

@@ -68,9 +68,10 @@ def outputs(site: Site, out_dir: Path) -> dict[str, Path]:
 def floor_problem(
     floor_map: Path, floor_path: Path, candidates_file: Path | None, args: argparse.Namespace
 ) -> FloorProblem:
-    from beaconnav.placement.inputs import model_from_arguments
+    from beaconnav.placement.inputs import model_from_arguments, walls_from_arguments
 
     inputs = load_inputs(floor_map, floor_path, model_from_arguments(args), args.sample_spacing_m)
+    inputs.walls = walls_from_arguments(args)
     candidates = candidates_for(inputs, candidates_file)
     heard = heard_candidates(inputs.plan, candidates, inputs.model, inputs.path.sample_xy)
     if heard.k:

@@ -45,6 +45,15 @@ STAIRCASE_TOLERANCE_M = 0.1
 
 
 @dataclass(frozen=True)
+class WallCleaning:
+    """The cleaning parameters (``place`` / ``maps show``: ``--min-wall-area-m2``,
+    ``--staircase-tolerance-m``)."""
+
+    min_wall_area_m2: float = MIN_WALL_AREA_M2
+    tolerance_m: float | None = None  # None: STAIRCASE_TOLERANCE_M
+
+
+@dataclass(frozen=True)
 class WallCorners:
     """Mounting points (n, 2) and how many grid corners each cleaning step left."""
 
@@ -165,6 +174,7 @@ def wall_corners(
 __all__ = [
     "MIN_WALL_AREA_M2",
     "STAIRCASE_TOLERANCE_M",
+    "WallCleaning",
     "WallCorners",
     "cleaned_free",
     "corners_on_real_walls",

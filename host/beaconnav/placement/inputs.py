@@ -7,7 +7,7 @@ import contextlib
 import math
 import os
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -26,9 +26,10 @@ from beaconnav.deployment import (
 from beaconnav.errors import BeaconnavError, InputFileError
 from beaconnav.geometry import COVERAGE_SHAPES, shape_for
 from beaconnav.limits import MAX_ABS_COORDINATE_M, MAX_ORIENTATIONS, float_in, int_in
-from beaconnav.maps.floorplan import FloorPlan
+from beaconnav.maps.floorplan import OCCUPIED, FloorPlan
 from beaconnav.maps.mapio import load_map
 from beaconnav.maps.paths import PathSpec, SampledPath, load_path, sample_path
+from beaconnav.maps.walls import MIN_WALL_AREA_M2, STAIRCASE_TOLERANCE_M, WallCleaning
 from beaconnav.placement.build import build_problem
 from beaconnav.placement.candidates import (
     Candidates,
@@ -65,6 +66,38 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"beam headings tried per mounting point, 1..{MAX_ORIENTATIONS} "
         f"(default {DEFAULT_ORIENTATIONS})",
     )
+
+
+#: The largest speck area and staircase tolerance the wall-cleaning flags take.
+MAX_WALL_AREA_M2 = 1000.0
+MAX_STAIRCASE_TOLERANCE_M = 10.0
+
+
+def add_wall_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--min-wall-area-m2`` / ``--staircase-tolerance-m``: :mod:`beaconnav.maps.walls`."""
+    group = parser.add_argument_group(
+        "wall cleaning (grid maps: where the wall-corner candidates may be; docs/placement.md)"
+    )
+    group.add_argument(
+        "--min-wall-area-m2",
+        type=float_in(0.0, MAX_WALL_AREA_M2),
+        default=MIN_WALL_AREA_M2,
+        help="occupied blobs, free islands and holes in free space smaller than this are "
+        "SLAM noise specks, not walls or rooms: no beacon on them (line of sight still "
+        f"stops at every occupied cell). 0 keeps every speck (default {MIN_WALL_AREA_M2:g})",
+    )
+    group.add_argument(
+        "--staircase-tolerance-m",
+        type=float_in(0.0, MAX_STAIRCASE_TOLERANCE_M),
+        default=None,
+        help="Douglas-Peucker tolerance that straightens the pixel staircases of rotated "
+        "walls: only the grid corners within sqrt(2) x this of a vertex of the simplified "
+        f"free space stay (at least one cell; default {STAIRCASE_TOLERANCE_M:g})",
+    )
+
+
+def walls_from_arguments(args: argparse.Namespace) -> WallCleaning:
+    return WallCleaning(float(args.min_wall_area_m2), args.staircase_tolerance_m)
 
 
 #: A length in metres: finite, > 0 and no bigger than any coordinate may be.
@@ -113,6 +146,7 @@ class Inputs:
     model: CoverageModel  # sample_spacing_m is the one actually used
     map_file: Path
     path_file: Path
+    walls: WallCleaning = field(default_factory=WallCleaning)  # how grid maps' corners are found
 
 
 def load_inputs(
@@ -143,13 +177,30 @@ def candidates_for(
         return load_candidates(candidates_file, inputs.plan, inputs.model.orientations)
     reach = Reach(inputs.path.sample_xy, shape_for(inputs.model).reach_m) if near_route else None
     candidates = corner_candidates(
-        inputs.plan, inputs.model.orientations, reach=reach, counts=counts, progress=progress
+        inputs.plan,
+        inputs.model.orientations,
+        min_wall_area_m2=inputs.walls.min_wall_area_m2,
+        reach=reach,
+        counts=counts,
+        tolerance_m=inputs.walls.tolerance_m,
+        progress=progress,
     )
     if candidates.k == 0:
+        hint = ""
+        if inputs.plan.wall_polylines is None:
+            occupied = int(np.count_nonzero(inputs.plan.cell_state == OCCUPIED))
+            free = int(np.count_nonzero(inputs.plan.free))
+            if occupied < 0.05 * free:
+                # A SLAM map whose walls are grey (occupancy probabilities below the YAML's
+                # occupied_thresh) has free space ending at "unknown": no real wall to mount on.
+                hint = (
+                    f"; only {occupied} cells are occupied against {free} free: if the walls "
+                    "in the image are grey, lower occupied_thresh in the map YAML"
+                )
         raise InputFileError(
             inputs.map_file,
-            "no candidate beacon poses (no wall corner with a heading into free space); "
-            "give mounting points with --candidates",
+            "no candidate beacon poses (no wall corner with a heading into free space)"
+            f"{hint}; give mounting points with --candidates",
         )
     return candidates
 

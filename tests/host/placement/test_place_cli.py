@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import re
 import shutil
 from pathlib import Path
@@ -448,3 +449,22 @@ def test_that_the_one_floor_search_options_are_refused_with_a_site(
     argv = ["place", "--site", str(tmp_path / "site.yaml"), "--out", str(tmp_path / "out")]
     assert main([*argv, "--start", "lattice"]) == 1
     assert "options of one floor's search, not of --site" in capsys.readouterr().err
+
+
+def test_that_place_with_regions_keeps_the_minimum_spacing(tmp_path: Path) -> None:
+    floor = Path(__file__).parents[3] / "examples" / "floor"
+
+    def closest_m(spacing: str) -> float:
+        out = tmp_path / f"d{spacing}.yaml"
+        argv = ["place", "--map", str(floor / "floor.yaml"), "--path",
+                str(floor / "floor-route.yaml"), "--beacons", "6", "--region-m", "20",
+                "--algorithm", "best", "--bound-time", "5", "--sample-spacing-m", "0.5",
+                "--seed", "0", "--min-spacing-m", spacing, "--no-progress",
+                "--out", str(out)]  # fmt: skip
+        assert main(argv) == 0
+        xy = [(b.x, b.y) for b in load_deployment(out).beacons]
+        return min(math.dist(a, b) for i, a in enumerate(xy) for b in xy[i + 1 :])
+
+    assert closest_m("0") < 0.3  # the stitched regions put two beacons closer: teeth
+    assert closest_m("0.3") >= 0.3
+    assert closest_m("4") >= 4.0

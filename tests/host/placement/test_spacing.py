@@ -9,8 +9,9 @@ from beaconnav.errors import BeaconnavError
 from beaconnav.placement.exact import milp_optimum
 from beaconnav.placement.problem import PlacementProblem
 from beaconnav.placement.route_model import route_problem
-from beaconnav.placement.search import solve, solve_route
+from beaconnav.placement.search import respace, solve, solve_route
 from beaconnav.placement.search.compiled import compile_problem
+from beaconnav.placement.search.delta import SwapState
 from beaconnav.placement.search.local import LocalSearchSettings, local_search
 from beaconnav.placement.spacing import packing, spacing_conflicts, violations
 from tests.host.placement.support import random_problem
@@ -110,3 +111,17 @@ def test_that_a_time_limited_milp_returns_its_warm_start_when_it_cannot_improve_
     result = milp_optimum(cp, 6, time_limit_s=0.01, incumbent=start)
     assert result.utility >= value - 1e-9
     assert result.upper_bound >= result.utility
+
+
+def test_that_respacing_a_placement_removes_every_conflict_and_keeps_a_valid_one() -> None:
+    problem, conflict = spaced(3, 120, 150)
+    location = problem.candidate_location
+    free = solve(problem, 4, "best", seed=1).chosen
+    assert violations(location, conflict, free) > 0  # the test has teeth
+    fixed = respace(problem, free, 4, conflict)
+    assert violations(location, conflict, fixed) == 0 and len(set(fixed)) == 4
+    kept = solve(problem, 4, "best", seed=1, conflict=conflict).chosen
+    assert respace(problem, kept, 4, conflict) == kept
+    # ... and after the repair no allowed single swap improves it (the swaps ran).
+    state = SwapState(compile_problem(problem, conflict=conflict), fixed)
+    assert state.swap_values().max() <= state.value + 1e-9

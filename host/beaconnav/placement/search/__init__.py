@@ -64,6 +64,7 @@ __all__ = [
     "RouteSolution",
     "Solution",
     "compile_problem",
+    "respace",
     "solve",
     "solve_route",
 ]
@@ -248,6 +249,45 @@ def _exact(
         runtime_s=time.perf_counter() - started,
         evaluations=evaluations + result.evaluations,
     )
+
+
+def respace(
+    problem: PlacementProblemLike, chosen: list[int], n_beacons: int, conflict: BoolArray
+) -> list[int]:
+    """``chosen`` made to keep ``conflict`` (``--min-spacing-m``) for a solver that does not
+    (``place --region-m``: regions are solved apart and stitched): the beacons are kept in
+    order of their own utility while they conflict with none kept, the freed beacons go
+    greedily to the best allowed poses, then best-improvement swaps (which keep ``conflict``)
+    run over the whole floor. A placement that already keeps it comes back unchanged."""
+    from beaconnav.placement.search.delta import SwapState
+    from beaconnav.placement.search.local import improve
+    from beaconnav.placement.spacing import violations
+
+    location = np.asarray(problem.candidate_location, dtype=np.int64)
+    if violations(location, conflict, chosen) == 0:
+        return list(chosen)
+    room = packing(location, conflict, enough=n_beacons)
+    if room < n_beacons:
+        raise BeaconnavError(
+            f"cannot place {n_beacons} beacons: at the minimum spacing a packing of the "
+            f"candidates' mounting points finds room for only {room} (lower --min-spacing-m)"
+        )
+    cp = compile_problem(problem, conflict=conflict)
+    alone = [float(problem.evaluate([c])) for c in chosen]
+    kept: list[int] = []
+    for pose in [chosen[i] for i in np.argsort(alone, kind="stable")[::-1]]:
+        if not conflict[location[pose], location[np.asarray(kept, dtype=np.int64)]].any():
+            kept.append(int(pose))
+    state = SwapState(cp, kept)
+    while len(state.chosen) < n_beacons:
+        values = state.add_values()
+        if not np.isfinite(values).any():
+            break
+        state.add(int(np.argmax(values)))
+    if len(state.chosen) < n_beacons:  # boxed in by the greedy order: lowest index first
+        state = SwapState(cp, fill_placement(state.chosen, location, conflict, n_beacons))
+    improve(state)
+    return list(state.chosen)
 
 
 @dataclass
