@@ -24,6 +24,12 @@ const uint32_t kStatusPeriodMs = 1000u;
 const uint32_t kTemperaturePeriodMs = 1000u;
 // bn_robot::read_tmp36_cC blocks for about 4 ms; with margin for the loop around it.
 const uint32_t kTemperatureReadUs = 6000u;
+// The loop sleeps (IDLE) until the next interrupt only when the scheduler has no deadline this
+// soon: Timer 0's overflow (Arduino's millis tick, every 1024 us) wakes it at the latest, so
+// from here on the loop polls without sleeping and meets every deadline as it would without
+// sleeping. Anything else the scheduler waits for (TX_DS, a SYNC, an ECHO edge) and host bytes
+// arrive with an interrupt, which wakes the CPU from IDLE with no start-up time.
+const uint32_t kSleepHorizonUs = 1100u;
 
 bn_robot::Timers g_timers;
 bn_board::Rf24Radio g_radio(BN_PIN_NRF24_CE, BN_PIN_NRF24_CSN, BN_PIN_NRF24_IRQ, g_timers);
@@ -43,6 +49,9 @@ bool g_can_ok = false;
 
 bn::HostLink g_host(g_serial, g_can, BN_CAN_DEFAULT_BASE_ID, bn::HostLink::kAcceptsConfig);
 bn::RobotScheduler g_scheduler(g_timers, g_radio, g_timers, g_host, g_watchdog);
+#if !(defined(BN_HOST_LINK_CAN) && BN_HOST_LINK_CAN)
+bn_board::IdlePower g_power(g_timers);
+#endif
 
 bool g_temperature_ok = false;
 uint32_t g_last_status_ms = 0;
@@ -197,4 +206,11 @@ void loop() {
     g_last_status_ms = now_ms;
     send_status();
   }
+#if !(defined(BN_HOST_LINK_CAN) && BN_HOST_LINK_CAN)
+  // Not with CAN: the MCP2515's receive buffers are polled over SPI, not announced by an
+  // interrupt. Not if Timer 0's overflow interrupt is off (nothing would bound the sleep).
+  if ((TIMSK0 & _BV(TOIE0)) != 0 && g_scheduler.no_deadline_within_us(kSleepHorizonUs)) {
+    g_power.idle();  // returns at once if a radio IRQ edge is waiting to be taken
+  }
+#endif
 }

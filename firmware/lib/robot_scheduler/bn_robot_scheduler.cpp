@@ -192,6 +192,24 @@ bool RobotScheduler::idle_for_us(uint32_t duration_us) const {
   return !time_reached(clock_.now_us() + duration_us, next_ping_us_);
 }
 
+bool RobotScheduler::no_deadline_within_us(uint32_t duration_us) const {
+  uint32_t deadline_us = 0;
+  switch (state_) {
+    case kStopped:
+      return true;
+    case kWaitingForSlot:
+      deadline_us = next_ping_us_;
+      break;
+    case kWaitingForTxDone:
+      deadline_us = ping_started_us_ + kTxDoneTimeoutUs;
+      break;
+    case kCapturing:
+      deadline_us = window_close_us_ + kCaptureSettleUs;
+      break;
+  }
+  return !time_reached(clock_.now_us() + duration_us, deadline_us);
+}
+
 uint32_t RobotScheduler::capture_window_us() const {
   return travel_time_us(schedule_.max_range_mm, converter_.speed_mm_per_s()) + kCaptureMarginUs;
 }

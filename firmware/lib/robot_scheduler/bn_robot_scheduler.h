@@ -138,6 +138,12 @@ class RobotScheduler {
   // next ping at least that far off. The board does blocking work (the ~4 ms temperature read)
   // only then, so it never delays a ping or a capture.
   bool idle_for_us(uint32_t duration_us) const;
+  // True if poll() has no deadline of its own in the next duration_us: the next ping, the
+  // TX-done timeout, the window's close (+ capture settle). What else it waits for is announced
+  // by an interrupt (the radio's IRQ edge for TX_DS and SYNC, an ECHO edge), so the board may
+  // sleep until the next interrupt when its tick is sure to come within duration_us; every
+  // deadline is then still met by polling, as without sleeping (robot main.cpp).
+  bool no_deadline_within_us(uint32_t duration_us) const;
   const RobotSchedulerCounters& counters() const { return counters_; }
   // Shortest time per ping: ping_cycle_floor_us() for this schedule's range and guard at the
   // slower sound of the current and the design temperature (so the ranging rate does not follow

@@ -65,6 +65,7 @@ class RobotSchedulerTest : public ::testing::Test {
     auto it = beacons.find(ping.beacon_id);
     if (it == beacons.end() || !it->second.hears_pings) return;
     const SimulatedBeacon& beacon = it->second;
+    interrupt_us.push_back(tx_done_us);  // TX_DS: the radio's IRQ edge
     const double mm_per_us = reference_mm_per_us(room_temperature_C);
     schedule_edge(tx_done_us, kLatencyUs + beacon.burst_delay_us + beacon.distance_mm / mm_per_us);
     for (double extra_mm : beacon.echo_extra_mm) {
@@ -76,6 +77,7 @@ class RobotSchedulerTest : public ::testing::Test {
       std::vector<uint8_t> sync_payload(BN_SYNC_PAYLOAD_LEN);
       bn_sync_pack(&sync, sync_payload.data(), sync_payload.size());
       radio.deliver(sync_payload, tx_done_us + kLatencyUs + 300);
+      interrupt_us.push_back(tx_done_us + kLatencyUs + 300);
     }
   }
 
@@ -83,6 +85,7 @@ class RobotSchedulerTest : public ::testing::Test {
   void schedule_edge(uint32_t tx_done_us, double delay_us) {
     const uint32_t offset_q4 = static_cast<uint32_t>(std::lround(delay_us * 2.0)) * 8u;
     receiver.schedule_arrival(tx_done_us + (offset_q4 >> 4), static_cast<uint8_t>(offset_q4 & 15u));
+    interrupt_us.push_back(tx_done_us + (offset_q4 >> 4) + 1);  // the capture, just after
   }
 
   void run_for_us(uint32_t duration_us, uint32_t step_us = 20) {
@@ -121,6 +124,7 @@ class RobotSchedulerTest : public ::testing::Test {
   RobotScheduler scheduler;
   std::map<uint8_t, SimulatedBeacon> beacons;
   std::vector<bn_ping_t> pings;
+  std::vector<uint32_t> interrupt_us;  // when the room's radio IRQ and ECHO edges happen
   double room_temperature_C = 20.0;
 };
 
@@ -553,6 +557,88 @@ TEST_F(RobotSchedulerTest, IdleForSaysWhenBlockingWorkWouldDelayNoPing) {
   EXPECT_TRUE(scheduler.idle_for_us(until_next_ping_us - 100));
   EXPECT_FALSE(scheduler.idle_for_us(until_next_ping_us));
   EXPECT_FALSE(scheduler.idle_for_us(kSlotUs));
+}
+
+TEST_F(RobotSchedulerTest, NoDeadlineWithinNamesTheNextPingTheTxTimeoutAndTheWindowClose) {
+  // Fixture: one beacon at 1 m.
+  beacons[1].distance_mm = 1000;
+  use_schedule({1});
+  EXPECT_TRUE(scheduler.no_deadline_within_us(1000000));  // stopped: nothing is timed
+  scheduler.start();
+  EXPECT_FALSE(scheduler.no_deadline_within_us(1));  // the first ping is due now
+  scheduler.poll();
+  ASSERT_EQ(scheduler.state(), RobotScheduler::kWaitingForTxDone);
+  // TX_DS comes with an interrupt; only the TX-done timeout is the scheduler's own deadline.
+  EXPECT_TRUE(scheduler.no_deadline_within_us(kTxDoneTimeoutUs - 1));
+  EXPECT_FALSE(scheduler.no_deadline_within_us(kTxDoneTimeoutUs));
+  run_for_us(radio.tx_airtime_us + 20);
+  ASSERT_EQ(scheduler.state(), RobotScheduler::kCapturing);
+  // The shortest horizon that reaches a deadline is when the capture ends, to the poll step.
+  uint32_t horizon_us = 1;
+  while (scheduler.no_deadline_within_us(horizon_us)) ++horizon_us;
+  const uint32_t window_ends_us = clock.peek_us() + horizon_us;
+  while (scheduler.state() == RobotScheduler::kCapturing) {
+    scheduler.poll();
+    clock.advance_us(1);
+  }
+  EXPECT_EQ(clock.peek_us() - 1, window_ends_us);
+  ASSERT_EQ(sink.ranges.size(), 1u);
+  // Waiting for the slot: the deadline is the next ping, one slot after the first.
+  ASSERT_EQ(scheduler.state(), RobotScheduler::kWaitingForSlot);
+  const uint32_t next_ping_us = radio.sent[0].at_us + kSlotUs;
+  EXPECT_TRUE(scheduler.no_deadline_within_us(next_ping_us - clock.peek_us() - 1));
+  EXPECT_FALSE(scheduler.no_deadline_within_us(next_ping_us - clock.peek_us()));
+}
+
+TEST_F(RobotSchedulerTest, SleepingToTheNextTickWhenNoDeadlineIsNearChangesNoPingOrRange) {
+  // Fixture: the robot board's loop (robot main.cpp): poll, then sleep until the next
+  // interrupt if nothing is timed within one 1024 us tick and a margin, else poll again.
+  const uint32_t kTickUs = 1024;
+  const uint32_t kHorizonUs = 1100;
+  const double distances_mm[] = {300.0, 2500.0, 5000.0};
+  for (uint8_t i = 0; i < 3; ++i) {
+    beacons[static_cast<uint8_t>(i + 1)].distance_mm = distances_mm[i];
+    beacons[static_cast<uint8_t>(i + 1)].echo_extra_mm = {400.0};
+  }
+  use_schedule({1, 2, 3});
+  scheduler.start();
+  // Test
+  const uint32_t start_us = clock.peek_us();
+  const uint32_t end_us = start_us + 9 * kSlotUs;
+  uint32_t slept_us = 0;
+  while (static_cast<int32_t>(clock.peek_us() - end_us) < 0) {
+    scheduler.poll();
+    const uint32_t now_us = clock.peek_us();
+    if (!scheduler.no_deadline_within_us(kHorizonUs)) {
+      clock.advance_us(20);
+      continue;
+    }
+    uint32_t wake_us = now_us - now_us % kTickUs + kTickUs;  // Timer 0's next overflow
+    for (uint32_t at_us : interrupt_us) {
+      if (static_cast<int32_t>(at_us - now_us) > 0 && static_cast<int32_t>(at_us - wake_us) < 0) {
+        wake_us = at_us;
+      }
+    }
+    slept_us += wake_us - now_us;
+    clock.set_us(wake_us);
+  }
+  // Assert: every slot pinged on time (to the 20 us poll step), every range right, and most
+  // of the time asleep.
+  ASSERT_EQ(radio.sent.size(), 9u);
+  for (size_t i = 1; i < radio.sent.size(); ++i) {
+    const uint32_t spacing_us = radio.sent[i].at_us - radio.sent[i - 1].at_us;
+    EXPECT_GE(spacing_us, kSlotUs) << i;
+    EXPECT_LT(spacing_us, kSlotUs + 20) << i;
+  }
+  EXPECT_TRUE(sink.timeouts.empty());
+  ASSERT_EQ(sink.ranges.size(), 9u);
+  for (const bn_range_t& range : sink.ranges) {
+    EXPECT_NEAR(range.range_mm_q4, beacons[range.beacon_id].distance_mm * 16, tolerance_mm_q4())
+        << int(range.beacon_id);
+  }
+  EXPECT_EQ(scheduler.counters().echoes, 9u);
+  EXPECT_EQ(scheduler.counters().syncs, 9u);
+  EXPECT_GT(slept_us, (end_us - start_us) / 2);
 }
 
 }  // namespace
