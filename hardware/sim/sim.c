@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <fcntl.h>
 #include <math.h>
+#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -453,11 +454,21 @@ static void feed_uart(board_t* board) {
 
 /* ------------------------------------------------------------------------- pty link */
 
-static void open_pty(const char* link) {
+static char g_pty_slave[256];
+
+/* Opened once a host has had the port open (or at once, flat out) and kept open, never read, so
+ * the master sees no hang-up between host sessions. */
+static void keep_pty_open(void) {
+  if (open(g_pty_slave, O_RDWR | O_NOCTTY) < 0) die("cannot open the pty: %s", strerror(errno));
+}
+
+static void open_pty(const char* link, int wait_for_host) {
   g_pty_master = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
   if (g_pty_master < 0 || grantpt(g_pty_master) != 0 || unlockpt(g_pty_master) != 0)
     die("cannot open a pty: %s", strerror(errno));
   const char* slave = ptsname(g_pty_master);
+  if (slave == NULL || strlen(slave) >= sizeof g_pty_slave) die("%s", "no usable pty name");
+  strcpy(g_pty_slave, slave);
   /* Raw bytes both ways, as a USB serial port is once the host has opened it. */
   int slave_fd = open(slave, O_RDWR | O_NOCTTY);
   if (slave_fd >= 0) {
@@ -466,11 +477,28 @@ static void open_pty(const char* link) {
       cfmakeraw(&tio);
       tcsetattr(slave_fd, TCSANOW, &tio);
     }
-    /* Kept open (never read) so the master sees no hang-up between host sessions. */
+    /* Flat out: kept open at once. Waiting for the host: closed, so the master hangs up
+     * until the host opens its side. */
+    if (wait_for_host) close(slave_fd);
   }
   unlink(link);
   if (symlink(slave, link) != 0) die("cannot create the --pty-link symlink: %s", strerror(errno));
   if (!isatty(g_pty_master)) die("%s", "pty master is not a tty");
+}
+
+/* --realtime with --pty-link: simulated time starts once a host has opened the pty, as a real
+ * board's time starts when the host opening its port resets it (the Mega's DTR auto-reset), so
+ * however long the host takes to start, it misses nothing the scene times. Until then no slave
+ * side is open and the master polls as hung up. */
+static void wait_for_pty_host(const char* link, int quiet) {
+  if (!quiet) fprintf(stderr, "beaconnav-sim: waiting for a host to open %s\n", link);
+  for (;;) {
+    struct pollfd p = {g_pty_master, POLLIN, 0};
+    if (poll(&p, 1, 0) >= 0 && (p.revents & POLLHUP) == 0) break;
+    struct timespec ts = {0, 5000000L};
+    nanosleep(&ts, NULL);
+  }
+  keep_pty_open();
 }
 
 static void poll_pty(void) {
@@ -636,7 +664,10 @@ int main(int argc, char** argv) {
     fclose(in);
     queue_uart(g_robot, bytes, len, robot_on + sim_s_to_cycles(robot_boot_s + 0.5));
   }
-  if (opt.pty_link != NULL) open_pty(opt.pty_link);
+  if (opt.pty_link != NULL) {
+    open_pty(opt.pty_link, opt.realtime);
+    if (opt.realtime) wait_for_pty_host(opt.pty_link, opt.quiet);
+  }
 
   uint64_t end = sim_s_to_cycles(opt.duration_s);
   /* With --radio-log, run on (at most 0.1 s) until the robot's radio listens again, so the
