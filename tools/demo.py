@@ -139,7 +139,8 @@ def summary_text(
     ratios = [s["error_over_pcrb"] for s in scores.values() if s.get("error_over_pcrb")]
     if ratios:
         lines.append(
-            "- RMSE over the posterior Cramer-Rao bound: "
+            "- RMSE over the posterior Cramer-Rao bound (docked start; the filter also uses the "
+            "walls and the beams' edges, which a Fisher bound cannot hold): "
             + ", ".join(f"{value:.2f}" for value in sorted(ratios))
         )
     lines.append(f"- {worst_loss_text(totals)} (re-evaluated without each beacon)")
@@ -267,7 +268,8 @@ def main(argv: list[str] | None = None) -> int:
         step(
             f"    score run {seed} against the truth and the posterior Cramer-Rao bound",
             f"score --truth {truth} --poses {poses} --deployment {deployment} --map {floor}"
-            f" --png {png} --json-out {score}".split(),
+            # The robot starts docked, exactly at --initial-pose: the bound's prior is zero.
+            f" --prior-sigma 0,0,0 --png {png} --json-out {score}".split(),
         )
         scores[seed] = json.loads(score.read_text(encoding="utf-8"))
     labels = [str(index) for index in range(len(waypoints))]

@@ -198,3 +198,69 @@ def run_calibration(
     # The user's gates go on last, so a mistake in them cannot spoil the measurement.
     _send(link, calibration_fields(sent, gates, bandgap_mV), "final")
     return CalibrationRun(fit=fit, sent=sent, verify_errors_mm=tuple(reversed(errors)))
+
+
+# ---------------------------------------------------------------------------------------------
+# Handing the host's residual (the deployment's calibration block) over to the board
+
+
+@dataclass(frozen=True)
+class Handover:
+    """What a board is sent for a host residual, and the residual that is left after it."""
+
+    sent: BoardCalibration  # wire-rounded: what the board will store
+    #: The residual on top of ``sent``: ``measured = scale * true + offsets_m[id]`` (exact,
+    #: including what the wire's rounding and the per-beacon part leave).
+    remaining_scale: float
+    remaining_offsets_m: dict[int, float]
+    common_offset_m: float  # the part of the residual offsets the board now applies
+
+
+def wire_rounded(cal: BoardCalibration) -> BoardCalibration:
+    """As the board stores it: offset_us in 1/16 us, scale in 1/65536 (CALIBRATION)."""
+    return BoardCalibration(
+        offset_us=round(cal.offset_us * 16) / 16, scale=round(cal.scale * 65536) / 65536
+    )
+
+
+def hand_over_residual(
+    board: BoardCalibration,
+    residual_scale: float,
+    residual_offsets_m: dict[int, float],
+    beacon_ids: Sequence[int],
+    speed_mm_per_us: float,
+) -> Handover:
+    """The board calibration that applies the host residual itself, and what is left.
+
+    The board reports ``m = c (tof - offset_b) scale_b``; the residual says
+    ``m = s_h * true + o_h[id]``. The board has one offset for every beacon, so it takes the
+    scale and the offset common to all of ``beacon_ids`` (their mean residual offset, 0 for a
+    beacon the block does not name) converted to time with the speed of sound ``c``:
+
+        scale' = scale_b / s_h,   offset' = offset_b + o_common / (c * scale_b)
+
+    Rounded to the wire, the board then reports ``m' = (scale'/scale_b) m + c scale'
+    (offset_b - offset')``, so the residual left is ``m' = (scale' s_h / scale_b) true +
+    (scale'/scale_b) o_h[id] + c scale' (offset_b - offset')``: the per-beacon differences
+    plus the wire's rounding, never the part the board took over.
+    """
+    if not residual_scale > 0 or not speed_mm_per_us > 0 or not board.scale > 0:
+        raise BeaconnavError("residual scale, board scale and speed of sound must be > 0")
+    ids = list(beacon_ids)
+    common_m = float(np.mean([residual_offsets_m.get(i, 0.0) for i in ids])) if ids else 0.0
+    wanted = BoardCalibration(
+        offset_us=board.offset_us + common_m * 1000.0 / (speed_mm_per_us * board.scale),
+        scale=board.scale / residual_scale,
+    )
+    sent = wire_rounded(wanted)
+    if not (-10000.0 <= sent.offset_us <= 10000.0 and 0.5 <= sent.scale <= 2.0):
+        raise BeaconnavError(
+            f"the composed calibration (offset {sent.offset_us:g} us, scale {sent.scale:.6f}) "
+            "is outside what CALIBRATION takes (offset -10000..10000 us, scale 0.5..2.0)"
+        )
+    ratio = sent.scale / board.scale
+    shift_m = speed_mm_per_us * sent.scale * (board.offset_us - sent.offset_us) / 1000.0
+    remaining = {i: ratio * residual_offsets_m.get(i, 0.0) + shift_m for i in ids}
+    for i, offset in residual_offsets_m.items():
+        remaining.setdefault(i, ratio * offset + shift_m)
+    return Handover(sent, ratio * residual_scale, remaining, common_m)

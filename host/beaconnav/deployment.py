@@ -308,14 +308,19 @@ def dump_deployment(deployment: Deployment) -> str:
     return header + yaml.safe_dump(deployment.to_dict(), sort_keys=False, default_flow_style=None)
 
 
-def save_deployment(path: str | Path, deployment: Deployment) -> None:
-    """Write atomically; the result is re-validated so we never emit a file we cannot read."""
+def render_deployment(deployment: Deployment) -> str:
+    """The file's text, re-validated against the schema so we never emit one we cannot read."""
     text = dump_deployment(deployment)
     located_data = yaml.safe_load(text)
     import jsonschema
 
     jsonschema.validate(located_data, schema())
-    write_text_atomic(path, text)
+    return text
+
+
+def save_deployment(path: str | Path, deployment: Deployment, text: str | None = None) -> None:
+    """Write atomically (``text``: what :func:`render_deployment` gave for it, if at hand)."""
+    write_text_atomic(path, render_deployment(deployment) if text is None else text)
 
 
 def _calibration(data: dict[str, Any] | None) -> RangeCalibration | None:

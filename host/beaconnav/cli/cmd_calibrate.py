@@ -10,6 +10,18 @@ when the board refuses a value, and the board keeps the calibration it had only 
 first request is refused: during the run it measures with none. It ends by storing the
 firmware's default gates with the fit. The beacon must be in the robot's schedule (CONFIG
 beacon_ids).
+
+    beaconnav calibrate --port /dev/ttyACM0 --from-deployment deployment.yaml \\
+        --board-offset-us 12.5 --board-scale 1.0 --temperature-c 21
+
+hands the host's residual over to the board instead (one owner per correction): the
+deployment's calibration block (estimated by ``localize --calibrate`` or ``smooth``, on top of
+what the board applied) is composed with the board's current offset and scale (what the last
+calibrate stored: give both), the result is sent as CALIBRATION with the firmware's default
+gates, and only once the board ACKs it (stored in EEPROM) is the block replaced, atomically,
+by what is left: the per-beacon differences the board's one offset cannot hold and the wire's
+rounding, or nothing. A refused or unanswered request leaves board and file as they were, so
+the correction is never applied twice.
 """
 
 from __future__ import annotations
@@ -18,8 +30,14 @@ import argparse
 import json
 import sys
 
-from beaconnav.calibration import Gates, run_calibration
-from beaconnav.cli.argtypes import finite_positive_float, int_in
+from beaconnav.calibration import (
+    BoardCalibration,
+    Gates,
+    calibration_fields,
+    hand_over_residual,
+    run_calibration,
+)
+from beaconnav.cli.argtypes import finite_float, finite_positive_float, int_in
 from beaconnav.cli.cmd_configure import add_port_arguments, open_board
 from beaconnav.errors import BeaconnavError
 from beaconnav.fileio import check_run_files, write_text_atomic
@@ -27,7 +45,15 @@ from beaconnav.protocol.constants import (
     ANALOG_BANDGAP_MAX_mV,
     ANALOG_BANDGAP_MIN_mV,
     ANALOG_BANDGAP_NOMINAL_mV,
+    SOUND_DEFAULT_TEMPERATURE_cC,
+    SOUND_TEMPERATURE_MAX_cC,
+    SOUND_TEMPERATURE_MIN_cC,
 )
+from beaconnav.protocol.sound import speed_of_sound_mps
+
+#: Below these the residual left after a hand-over is the wire's rounding: dropped.
+NEGLIGIBLE_SCALE = 1e-4
+NEGLIGIBLE_OFFSET_M = 5e-4
 
 
 def _distances(text: str) -> list[float]:
@@ -51,10 +77,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         ),
     )
     add_port_arguments(parser)
-    parser.add_argument("--beacon", type=int_in(1, 254), required=True, help="beacon id")
-    parser.add_argument(
-        "--distances-mm", type=_distances, required=True, help="taped distances, e.g. 500,1500"
-    )
+    parser.add_argument("--beacon", type=int_in(1, 254), help="beacon id (taped distances)")
+    parser.add_argument("--distances-mm", type=_distances, help="taped distances, e.g. 500,1500")
     parser.add_argument("--samples", type=int_in(3, 1000), default=20, help="ranges per distance")
     parser.add_argument(
         "--bandgap-mv",
@@ -70,7 +94,44 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help="longest wait for the ranges at one distance (10)",
     )
     parser.add_argument("--json-out", help="write the fit and the verification as JSON here")
+    handover = parser.add_argument_group(
+        "hand the host's residual over to the board (instead of taped distances)"
+    )
+    handover.add_argument(
+        "--from-deployment",
+        metavar="DEPLOYMENT",
+        help="deployment.yaml whose calibration block (the host's residual) the board takes "
+        "over; rewritten with what is left once the board ACKs",
+    )
+    handover.add_argument(
+        "--board-offset-us",
+        type=finite_float,
+        help="the offset the board runs with now (what calibrate stored; 0 if never)",
+    )
+    handover.add_argument(
+        "--board-scale",
+        type=finite_positive_float,
+        help="the scale the board runs with now (what calibrate stored; 1 if never)",
+    )
+    handover.add_argument(
+        "--temperature-c",
+        type=_temperature_c,
+        default=SOUND_DEFAULT_TEMPERATURE_cC / 100.0,
+        help="air temperature of the run the residual was estimated from: converts its range "
+        f"offset to time ({SOUND_DEFAULT_TEMPERATURE_cC / 100.0:g})",
+    )
     parser.set_defaults(func=run)
+
+
+def _temperature_c(text: str) -> float:
+    low, high = SOUND_TEMPERATURE_MIN_cC / 100.0, SOUND_TEMPERATURE_MAX_cC / 100.0
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(f"{text!r}: give a temperature in {low:g}..{high:g} C")
+    return value
 
 
 def _ask(distance_mm: float) -> None:
@@ -84,6 +145,10 @@ def _ask(distance_mm: float) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.from_deployment is not None:
+        return run_handover(args)
+    if args.beacon is None or args.distances_mm is None:
+        raise BeaconnavError("give --beacon and --distances-mm (or --from-deployment)")
     # The port is a device, never a file this run replaces.
     check_run_files({"--port": args.port}, {"--json-out": (args.json_out, "json")})
     with open_board(args) as link:
@@ -104,6 +169,80 @@ def run(args: argparse.Namespace) -> int:
         "verify_error_mm": dict(
             zip((str(d) for d in args.distances_mm), result.verify_errors_mm, strict=True)
         ),
+    }
+    text = json.dumps(report, indent=2)
+    if args.json_out:
+        write_text_atomic(args.json_out, text + "\n")
+    print(text)
+    return 0
+
+
+def run_handover(args: argparse.Namespace) -> int:
+    """--from-deployment: the board takes over the host's residual; the block is cleared on ACK."""
+    from dataclasses import replace
+
+    from beaconnav.deployment import (
+        RangeCalibration,
+        load_deployment,
+        render_deployment,
+        save_deployment,
+    )
+
+    if args.beacon is not None or args.distances_mm is not None:
+        raise BeaconnavError("--from-deployment hands over a residual: no --beacon/--distances-mm")
+    if args.board_offset_us is None or args.board_scale is None:
+        raise BeaconnavError(
+            "--from-deployment needs --board-offset-us and --board-scale: the calibration the "
+            "board runs with now (what the last calibrate stored), which the residual is on top of"
+        )
+    check_run_files(
+        {"--port": args.port, "--from-deployment": args.from_deployment},
+        {"--json-out": (args.json_out, "json")},
+    )
+    deployment = load_deployment(args.from_deployment)
+    residual = deployment.calibration
+    if residual is None:
+        raise BeaconnavError(
+            f"{args.from_deployment}: no calibration block, nothing to hand over (already "
+            "handed over, or never estimated: localize --calibrate --write-calibration)"
+        )
+    board = BoardCalibration(offset_us=args.board_offset_us, scale=args.board_scale)
+    speed_mm_per_us = speed_of_sound_mps(args.temperature_c) / 1000.0  # m/s -> mm/us
+    handover = hand_over_residual(
+        board,
+        residual.range_scale,
+        dict(residual.range_offsets_m),
+        deployment.beacon_ids(),
+        speed_mm_per_us,
+    )
+    offsets = {
+        i: v for i, v in handover.remaining_offsets_m.items() if abs(v) >= NEGLIGIBLE_OFFSET_M
+    }
+    left: RangeCalibration | None = None
+    if offsets or abs(handover.remaining_scale - 1.0) >= NEGLIGIBLE_SCALE:
+        left = RangeCalibration(
+            range_scale=handover.remaining_scale,
+            range_offsets_m=offsets,
+            estimated_by=f"left after calibrate --from-deployment ({residual.estimated_by})",
+        )
+    updated = replace(deployment, calibration=left)
+    # Rendered and validated before anything is sent: once the board ACKs, writing the file
+    # is all that is left to do.
+    text = render_deployment(updated)
+    with open_board(args) as link:
+        ack = link.send("CALIBRATION", calibration_fields(handover.sent, Gates(), args.bandgap_mv))
+    if not ack.ok:
+        raise BeaconnavError(
+            f"the board refused the CALIBRATION: {ack.describe()}; it keeps what it had and "
+            f"{args.from_deployment} is unchanged"
+        )
+    save_deployment(args.from_deployment, updated, text)
+    report = {
+        "sent": {"offset_us": handover.sent.offset_us, "scale": handover.sent.scale},
+        "was": {"offset_us": board.offset_us, "scale": board.scale},
+        "residual_handed_over": residual.to_dict(),
+        "common_offset_m": handover.common_offset_m,
+        "left_in_deployment": None if left is None else left.to_dict(),
     }
     text = json.dumps(report, indent=2)
     if args.json_out:

@@ -31,6 +31,7 @@ from beaconnav.errors import BeaconnavError
 from beaconnav.fileio import atomic_write, check_run_files, write_text_atomic
 from beaconnav.localize.score import (
     DEFAULT_PING_PERIOD_S,
+    DEFAULT_PRIOR_SIGMA,
     Score,
     Truth,
     bound_for_truth,
@@ -94,8 +95,30 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         type=finite_non_negative_float,
         help="bound: sigma growth per metre (default: the truth's recorded noise, else 0.002)",
     )
+    parser.add_argument(
+        "--prior-sigma",
+        type=_prior_sigma,
+        default=DEFAULT_PRIOR_SIGMA,
+        metavar="X_M,Y_M,THETA_DEG",
+        help="bound: how far the true start may be from the localiser's (default "
+        f"{','.join(f'{v:g}' for v in DEFAULT_PRIOR_SIGMA)}, the localiser's prior around "
+        "--initial-pose; 0,0,0 when the start was known exactly, e.g. a docked robot)",
+    )
     add_budget_arguments(parser, "max_cells", "max_samples", "max_duration_s")
     parser.set_defaults(func=with_budget(run))
+
+
+def _prior_sigma(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    try:
+        values = [float(part) for part in parts]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(0.0 <= v <= 1e6 for v in values):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not X_M,Y_M,THETA_DEG (three numbers >= 0, e.g. 0.05,0.05,5)"
+        )
+    return values[0], values[1], values[2]
 
 
 def _schedule(text: str) -> tuple[int, ...]:
@@ -150,6 +173,7 @@ def run(args: argparse.Namespace) -> int:
             ping_period_s=args.ping_period_s,
             sigma0_m=args.range_sigma_m,
             sigma_per_m=args.range_sigma_per_m,
+            prior_sigma=args.prior_sigma,
         )
     try:
         score = score_run(truth, estimates, bound)

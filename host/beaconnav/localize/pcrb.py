@@ -18,20 +18,33 @@ z_k = h(x_k) + v_k. With additive Gaussian noise (w ~ N(0, Q_k), v ~ N(0, R_k)) 
 * the expectations over the state are evaluated at the true trajectory (a deterministic-path
   PCRB: the usual simplification when the path is given, exact for linear-Gaussian models).
 
-The bound covers the Gaussian part of the range model only: outliers and NLOS echoes are not
-in it, so a run with outliers is compared with the clean run, not with this bound.
-The inverse ``P_k = J_k^{-1}`` bounds the error covariance of any (unbiased) estimator;
-``position_bound_m`` is sqrt(trace of its x-y block).
+:func:`pcrb` is this recursion with one increment per step and Gaussian ranges (the benchmark's
+form). :func:`pcrb_along_pings` is the bound of a recorded run, for the model the simulator
+(``beaconnav.sim``) actually draws from: the odometry noise of each 50 Hz tick propagated tick
+by tick (the alpha variances grow with the square of a step, so the noise of a composed
+increment is not the model applied once to it), the Fisher information of the whole range
+mixture (clean + NLOS + outliers, :func:`range_fisher_mixture`) for each ping that was heard and
+none for one that was lost (dropout, out of coverage, dead beacon), and the prior the start was
+really drawn from (a start known exactly is a zero covariance).
+
+Left out, since no Fisher bound can hold it: information that is not smooth in the position
+(walls of a map, the edges of the coverage shapes, timeouts). A filter that uses it may beat
+the bound near such edges.
+The inverse ``P_k = J_k^{-1}`` bounds the error covariance of any estimator (Bayesian
+sense: averaged over the prior and the noise); ``position_bound_m`` is sqrt(trace of its
+x-y block).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields
 
 import numpy as np
 
 from beaconnav._types import FloatArray
+from beaconnav.geometry.anchors import range_fisher_information
 from beaconnav.geometry.anchors import range_information as anchor_range_information
 from beaconnav.localize.coverage import BeaconTable
 from beaconnav.localize.motion import OdometryNoise, decompose, jacobians, variances
@@ -101,65 +114,188 @@ def position_bound_m(bounds: FloatArray) -> FloatArray:
     return root
 
 
+@dataclass(frozen=True)
+class RangeNoiseModel:
+    """The range noise a run's data were made with, as the bound needs it (the simulator's
+    ``beaconnav.sim.noise`` model; a simulated truth's ``world.range_noise``): a heard range is
+    clean ``N(r, sigma(r)^2)`` with probability ``1 - nlos_prob - outlier_prob``, NLOS (the
+    same plus ``Exp(nlos_mean_m)``) or an outlier ``U(0, outlier_max_m)``; ``dropout`` loses a
+    ping that would have been heard, independently of where the robot is."""
+
+    sigma0_m: float = 0.01
+    sigma_per_m: float = 0.002
+    nlos_prob: float = 0.0
+    nlos_mean_m: float = 0.3
+    outlier_prob: float = 0.0
+    outlier_max_m: float = 6.0
+    dropout: float = 0.0
+
+    @classmethod
+    def from_json_dict(cls, entry: Mapping[str, object]) -> RangeNoiseModel:
+        """From a truth file's ``range_noise`` (unknown keys are ignored)."""
+        known = {f.name for f in fields(cls)}
+        values: dict[str, float] = {}
+        for key, value in entry.items():
+            if key in known and isinstance(value, int | float) and not isinstance(value, bool):
+                values[key] = float(value)
+        return cls(**values)
+
+
+def range_fisher_mixture(range_m: FloatArray, noise: RangeNoiseModel) -> FloatArray:
+    """Fisher information about r of one heard range z ~ p(z | r), the mixture of
+    :class:`RangeNoiseModel` (shaped like ``range_m``):
+
+        J(r) = integral (dp/dr)^2 / p dz
+
+    by quadrature on a grid fine enough for the Gaussian core (sigma / 40) and the NLOS tail,
+    with dp/dr by central differences (it includes the information in sigma(r)'s dependence
+    on r). Without NLOS and outliers it is the Gaussian's (1 + 2 k^2) / sigma(r)^2; an outlier
+    carries nothing about r (its density does not depend on r) but it dilutes every range,
+    since the estimator cannot tell which ranges are outliers.
+    """
+    ranges = np.asarray(range_m, dtype=np.float64)
+    if noise.nlos_prob <= 0.0 and noise.outlier_prob <= 0.0:
+        return range_fisher_information(ranges, noise.sigma0_m, noise.sigma_per_m)
+    # J depends on r only through sigma(r) (and the outlier window's edges, ignored): tabulate.
+    top = max(float(ranges.max(initial=0.0)), 1e-3)
+    grid_r = np.linspace(0.0, top, 33) if noise.sigma_per_m > 0.0 else np.array([0.0])
+    table = np.array([_mixture_information(float(r), noise) for r in grid_r])
+    if len(grid_r) == 1:
+        return np.full(ranges.shape, table[0])
+    return np.asarray(np.interp(ranges, grid_r, table), dtype=np.float64)
+
+
+def _mixture_density(z_m: FloatArray, r_m: float, noise: RangeNoiseModel) -> FloatArray:
+    from scipy.special import log_ndtr
+
+    sigma = max(noise.sigma0_m + noise.sigma_per_m * r_m, 1e-6)
+    clean_w = 1.0 - noise.nlos_prob - noise.outlier_prob
+    offset = z_m - r_m
+    density = clean_w * np.exp(-0.5 * (offset / sigma) ** 2) / (sigma * math.sqrt(2.0 * math.pi))
+    if noise.nlos_prob > 0.0:
+        tau = noise.nlos_mean_m
+        log_nlos = (
+            -math.log(tau)
+            + 0.5 * (sigma / tau) ** 2
+            - offset / tau
+            + log_ndtr(offset / sigma - sigma / tau)
+        )
+        density = density + noise.nlos_prob * np.exp(log_nlos)
+    if noise.outlier_prob > 0.0:
+        inside = (z_m >= 0.0) & (z_m <= noise.outlier_max_m)
+        density = density + np.where(inside, noise.outlier_prob / noise.outlier_max_m, 0.0)
+    return np.asarray(density, dtype=np.float64)
+
+
+def _mixture_information(r_m: float, noise: RangeNoiseModel) -> float:
+    sigma = max(noise.sigma0_m + noise.sigma_per_m * r_m, 1e-6)
+    core = np.arange(-12.0 * sigma, 12.0 * sigma, sigma / 40.0)
+    parts = [core]
+    if noise.nlos_prob > 0.0:
+        tau = noise.nlos_mean_m
+        parts.append(np.arange(12.0 * sigma, 12.0 * sigma + 40.0 * tau, min(tau, sigma) / 10.0))
+    z = r_m + np.concatenate(parts)
+    step = 1e-3 * sigma
+    slope = (_mixture_density(z, r_m + step, noise) - _mixture_density(z, r_m - step, noise)) / (
+        2.0 * step
+    )
+    density = _mixture_density(z, r_m, noise)
+    integrand = np.where(density > 1e-300, slope * slope / np.maximum(density, 1e-300), 0.0)
+    return float(np.trapezoid(integrand, z))
+
+
 def pcrb_along_pings(
     truth: FloatArray,
     ping_t_s: FloatArray,
     ping_index: Sequence[int],
-    ping_clean: Sequence[bool],
+    ping_weight: Sequence[float],
     beacons: BeaconTable,
     odometry: OdometryNoise,
-    sigma0_m: float,
-    sigma_per_m: float,
+    noise: RangeNoiseModel,
     initial_covariance: FloatArray,
     height_m: FloatArray | None = None,
 ) -> FloatArray:
     """Bound covariances ``(P, 3, 3)`` at each ping of a run, from the noise it was made with.
 
     ``truth`` is ``(K, 4)`` rows ``t_s, x_m, y_m, theta_rad`` at the odometry ticks: each tick
-    is one odometry reading, so the process noise between two pings is the sum of the ticks'
-    alpha-model covariances (rotated into the world frame), not the model applied once to the
-    whole gap (which would overstate it: the variances grow with the square of the step). A
-    ping adds information only when it gave a clean (Gaussian) range (``ping_clean``).
+    is one odometry reading with its own alpha-model noise (as the simulator draws it), so the
+    covariance is propagated tick by tick, ``P <- F P F^T + V M V^T`` (a heading error swings
+    every later step, also between two pings), and a ping between two ticks sees the state
+    moved along the true path to its time. Ping ``k`` then adds ``ping_weight[k] * J(r) g g^T``
+    (:func:`range_fisher_mixture`; ``g`` = dr/d(x, y)): weight 1 for a ping that was heard, 0
+    for one that was not (out of coverage, dead, dropped: a lost ping says nothing about the
+    position in the Fisher sense, since the loss does not depend smoothly on it), and the
+    probability of being heard for a ping only modelled (``1 - dropout`` where covered).
+    ``initial_covariance`` may be singular (a start known exactly): every update is done in
+    covariance form (a rank-one update per range).
     """
     times = truth[:, 0]
     unwrapped = np.unwrap(truth[:, 3])
+    poses = np.column_stack((truth[:, 1], truth[:, 2], unwrapped))
+    tick_noise = _tick_process_noise(poses, odometry)
     count = len(ping_t_s)
+    ping_poses = (
+        np.column_stack([np.interp(ping_t_s, times, poses[:, j]) for j in range(3)])
+        if count
+        else np.zeros((0, 3))
+    )
+    information = np.zeros(count)
+    weights = np.asarray(ping_weight, dtype=np.float64)
+    index = np.asarray(ping_index, dtype=np.int64)
+    if count:
+        dx = ping_poses[:, 0] - beacons.x_m[index]
+        dy = ping_poses[:, 1] - beacons.y_m[index]
+        planar = np.hypot(dx, dy)
+        slant = planar if height_m is None else np.hypot(planar, np.asarray(height_m)[index])
+        slant = np.maximum(slant, 1e-9)
+        information = weights * range_fisher_mixture(slant, noise)
+        gradient = np.column_stack((dx / slant, dy / slant))
     bounds = np.empty((count, 3, 3))
-    covariance = initial_covariance
-    previous_tick = -1
-    previous_pose: FloatArray | None = None
+    covariance = np.array(initial_covariance, dtype=np.float64)
+    current = poses[0].copy()
+    # Ticks first at equal times (the board's ODOMETRY goes before a ping stamped alike).
+    next_tick = 1
     for k in range(count):
         t = float(ping_t_s[k])
-        pose = np.array(
-            [
-                np.interp(t, times, truth[:, 1]),
-                np.interp(t, times, truth[:, 2]),
-                np.interp(t, times, unwrapped),
-            ]
-        )
-        tick = int(np.searchsorted(times, t, side="right")) - 1
-        if previous_pose is not None:
-            process = np.zeros((3, 3))
-            for i in range(max(previous_tick, 0) + 1, tick + 1):
-                theta = float(unwrapped[i - 1])
-                c, s = math.cos(theta), math.sin(theta)
-                dx_w = truth[i, 1] - truth[i - 1, 1]
-                dy_w = truth[i, 2] - truth[i - 1, 2]
-                step = (c * dx_w + s * dy_w, -s * dx_w + c * dy_w, unwrapped[i] - theta)
-                rot1, trans, rot2 = decompose(*step)
-                _state, control = jacobians(theta, rot1, trans)
-                process += control @ np.diag(variances(rot1, trans, rot2, odometry)) @ control.T
-            delta = pose - previous_pose
-            state = np.array([[1.0, 0.0, -delta[1]], [0.0, 1.0, delta[0]], [0.0, 0.0, 1.0]])
-            predicted = process + state @ covariance @ state.T
-        else:
-            predicted = covariance
-        measured = [int(ping_index[k])] if ping_clean[k] else []
-        information = np.linalg.inv(predicted) + range_information(
-            pose, measured, beacons, sigma0_m, sigma_per_m, height_m
-        )
-        covariance = np.asarray(np.linalg.inv(information), dtype=np.float64)
+        while next_tick < len(times) and times[next_tick] <= t:
+            covariance = _moved(covariance, current, poses[next_tick]) + tick_noise[next_tick]
+            current = poses[next_tick]
+            next_tick += 1
+        covariance = _moved(covariance, current, ping_poses[k])
+        current = ping_poses[k]
+        if information[k] > 0.0:
+            h = np.array([gradient[k, 0], gradient[k, 1], 0.0]) * math.sqrt(information[k])
+            ph = covariance @ h
+            covariance = covariance - np.outer(ph, ph) / (1.0 + float(h @ ph))
+            covariance = 0.5 * (covariance + covariance.T)
         bounds[k] = covariance
-        previous_pose = pose
-        previous_tick = tick
     return bounds
+
+
+def _moved(covariance: FloatArray, start: FloatArray, end: FloatArray) -> FloatArray:
+    """The covariance carried along the true path from ``start`` to ``end`` (no noise): a
+    heading error at ``start`` displaces ``end`` by its rotation about ``start``."""
+    dx = float(end[0] - start[0])
+    dy = float(end[1] - start[1])
+    if dx == 0.0 and dy == 0.0:
+        return covariance
+    state = np.array([[1.0, 0.0, -dy], [0.0, 1.0, dx], [0.0, 0.0, 1.0]])
+    moved: FloatArray = state @ covariance @ state.T
+    return moved
+
+
+def _tick_process_noise(poses: FloatArray, odometry: OdometryNoise) -> FloatArray:
+    """(K, 3, 3) world-frame noise each odometry tick adds (row 0: none), as the simulator
+    draws it: the tick's true robot-frame increment split into (rot1, trans, rot2), each
+    perturbed with the alpha model's variance."""
+    noise = np.zeros((len(poses), 3, 3))
+    for i in range(1, len(poses)):
+        theta = float(poses[i - 1, 2])
+        c, s = math.cos(theta), math.sin(theta)
+        dx_w = float(poses[i, 0] - poses[i - 1, 0])
+        dy_w = float(poses[i, 1] - poses[i - 1, 1])
+        step = (c * dx_w + s * dy_w, -s * dx_w + c * dy_w, float(poses[i, 2]) - theta)
+        rot1, trans, rot2 = decompose(*step)
+        _state, control = jacobians(theta, rot1, trans)
+        noise[i] = control @ np.diag(variances(rot1, trans, rot2, odometry)) @ control.T
+    return noise

@@ -15,20 +15,30 @@ between waypoint i and where the robot believed it was when it reached it, i.e. 
 estimate at or before the marker's time. Lines that are not JSON objects with finite numbers
 are counted and skipped, never fatal; a file with no usable line is.
 
-error / PCRB (:func:`bound_for_truth`): the bound must use the noise the data were made with
-and only the ranges that were measured. A simulated truth says both (its world header and
-its ping lines: a ping informs the bound when it gave a clean range), and
-:func:`beaconnav.localize.pcrb.pcrb_along_pings` sums the odometry noise tick by tick (the
-truth's pose lines are the odometry ticks). For a real run the caller gives the schedule (the
-beacon ids the board pinged in turn, one per ``ping_period_s``; a ping counts where coverage
-and walls say it is heard) and the noise. Both start from the localiser's default prior
-(5 cm, 5 cm, 5 degrees).
+error / PCRB (:func:`bound_for_truth`): the bound must use the model the data were made with,
+and only the ranges that were measured. A simulated truth says both: its world header holds the
+true range noise (Gaussian core, NLOS and outlier parts, dropout) and odometry alphas, its ping
+lines which beacon was pinged when and whether a range came back. A heard ping adds the Fisher
+information of the whole noise mixture (:func:`beaconnav.localize.pcrb.range_fisher_mixture`:
+the estimator cannot tell a clean range from an outlier), a lost one nothing; the odometry
+noise is propagated tick by tick, as the simulator draws it (the truth's pose lines are the
+odometry ticks). For a real run the caller gives the schedule (the beacon ids the board pinged
+in turn, one per ``ping_period_s``; a ping counts, with weight 1 - dropout, where coverage and
+walls say it is heard) and the noise. The prior is how far the true start may be from the
+estimator's start: by default the localiser's own prior around ``--initial-pose`` (5 cm, 5 cm,
+5 degrees); a start known exactly (a docked robot, as in ``make demo``) is ``(0, 0, 0)``.
+
+What the bound leaves out: information that is not smooth in the position, which no Fisher
+bound can hold. A filter that uses the map (walls) or the coverage edges (which beacons
+answered, timeouts) may beat the bound where the robot is near such an edge; where every
+scheduled beacon covers the whole route and there is no map, RMSE / PCRB >= 1 up to the
+Monte Carlo spread (``tests/host/localize/test_pcrb_bound.py``).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -41,7 +51,7 @@ from beaconnav.limits import check_size, is_bounded_number, loads_json
 from beaconnav.localize.coverage import BeaconTable, Visibility
 from beaconnav.localize.maps import LocalizerMap
 from beaconnav.localize.motion import OdometryNoise
-from beaconnav.localize.pcrb import pcrb_along_pings, position_bound_m
+from beaconnav.localize.pcrb import RangeNoiseModel, pcrb_along_pings, position_bound_m
 from beaconnav.protocol.constants import TIMING_DEFAULT_SLOT_US
 
 # The firmware's default ping slot (spec constants timing.default_slot_us, >= the SRF04 trigger
@@ -148,7 +158,7 @@ class Truth:
     poses: FloatArray  # (K, 4): t, x, y, theta_rad, sorted by t
     markers: list[tuple[float, int, float | None, float | None]]
     path: Path | None = None
-    #: (t_s, beacon id, gave a clean range) per ping of a simulated truth, in time order.
+    #: (t_s, beacon id, was heard: gave a RANGE) per ping of a simulated truth, in time order.
     pings: list[tuple[float, int, bool]] = field(default_factory=list)
     world: dict[str, Any] | None = None
 
@@ -165,8 +175,8 @@ def parse_truth(lines: JsonLines) -> Truth:
     pings: list[tuple[float, int, bool]] = []
     for row in lines.rows:
         if "ping" in row:
-            clean = row.get("outcome") == "clean" and row.get("reported") == "RANGE"
-            pings.append((float(row["t"]), int(row["ping"]), clean))
+            heard = row.get("reported") == "RANGE"
+            pings.append((float(row["t"]), int(row["ping"]), heard))
             continue
         if "waypoint" in row:
             x = float(row["x"]) if _finite(row.get("x")) else None
@@ -198,6 +208,17 @@ def parse_poses(lines: JsonLines) -> FloatArray:
     return np.array(sorted(rows), dtype=np.float64)
 
 
+#: The bound's prior when nothing says how well the start was known: the localiser's default
+#: around ``--initial-pose`` (5 cm, 5 cm, 5 degrees), in ``--prior-sigma`` units.
+DEFAULT_PRIOR_SIGMA = (0.05, 0.05, 5.0)
+
+
+def prior_covariance(sigma: tuple[float, float, float]) -> FloatArray:
+    """diag(x_m, y_m, theta_deg)^2 as a (3, 3) covariance in m and rad."""
+    x_m, y_m, theta_deg = sigma
+    return np.diag([x_m * x_m, y_m * y_m, math.radians(theta_deg) ** 2])
+
+
 def bound_for_truth(
     truth: Truth,
     deployment: Deployment,
@@ -207,17 +228,24 @@ def bound_for_truth(
     sigma0_m: float | None = None,
     sigma_per_m: float | None = None,
     odometry: OdometryNoise | None = None,
+    prior_sigma: tuple[float, float, float] = DEFAULT_PRIOR_SIGMA,
 ) -> tuple[FloatArray, FloatArray]:
     """(ping times, position PCRB): from the truth's pings and world header when it has them
     and neither ``schedule`` nor ``ping_period_s`` is given (noise arguments override only what
     they name); else from ``schedule`` (default: the board's, the deployment's first 8 beacons)
-    at one ping per ``ping_period_s`` (default: the protocol's slot)."""
+    at one ping per ``ping_period_s`` (default: the protocol's slot). ``prior_sigma``: how far
+    the true start may be from the estimator's (x_m, y_m, theta_deg; zeros: known exactly)."""
     beacons = BeaconTable.from_deployment(deployment)
     index = beacons.index_of()
     world = truth.world or {}
-    noise = world.get("range_noise") or {}
-    sigma0 = sigma0_m if sigma0_m is not None else float(noise.get("sigma0_m", 0.01))
-    sigma_per = sigma_per_m if sigma_per_m is not None else float(noise.get("sigma_per_m", 0.002))
+    recorded_noise = world.get("range_noise")
+    noise = RangeNoiseModel.from_json_dict(
+        recorded_noise if isinstance(recorded_noise, dict) else {}
+    )
+    if sigma0_m is not None:
+        noise = replace(noise, sigma0_m=sigma0_m)
+    if sigma_per_m is not None:
+        noise = replace(noise, sigma_per_m=sigma_per_m)
     if odometry is None:
         recorded = world.get("odometry_noise")
         odometry = OdometryNoise(**recorded) if isinstance(recorded, dict) else OdometryNoise()
@@ -227,14 +255,16 @@ def bound_for_truth(
     start, stop = float(truth.poses[0, 0]), float(truth.poses[-1, 0])
     check_size(stop - start, "the truth's time span, in seconds,", "max_duration_s", where)
     if truth.pings and schedule is None and ping_period_s is None:
-        unknown = sorted({b for _t, b, _c in truth.pings if b not in index})
+        unknown = sorted({b for _t, b, _h in truth.pings if b not in index})
         if unknown:
             raise InputFileError(
                 where, f"pings of beacons {unknown} that the deployment does not have"
             )
-        times = np.array([t for t, _b, _c in truth.pings])
-        indices = [index[b] for _t, b, _c in truth.pings]
-        clean = [c for _t, _b, c in truth.pings]
+        times = np.array([t for t, _b, _h in truth.pings])
+        indices = [index[b] for _t, b, _h in truth.pings]
+        # A ping that was heard informs the bound whatever kind of range it gave (the
+        # estimator cannot tell a clean one from an outlier: the mixture's information).
+        weights = [1.0 if heard else 0.0 for _t, _b, heard in truth.pings]
     else:
         ids = schedule if schedule is not None else tuple(deployment.beacon_ids()[:8])
         missing = [b for b in ids if b not in index]
@@ -251,13 +281,21 @@ def bound_for_truth(
         indices = [index[ids[k % len(ids)]] for k in range(len(times))]
         visibility = Visibility(beacons, area)
         at = truth.at(times)
-        clean = [
-            bool(visibility.visible(i, at[k : k + 1, 0], at[k : k + 1, 1])[0])
+        heard_p = 1.0 - noise.dropout
+        weights = [
+            heard_p if bool(visibility.visible(i, at[k : k + 1, 0], at[k : k + 1, 1])[0]) else 0.0
             for k, i in enumerate(indices)
         ]
-    prior = np.diag([0.05**2, 0.05**2, math.radians(5.0) ** 2])
     bounds = pcrb_along_pings(
-        truth.poses, times, indices, clean, beacons, odometry, sigma0, sigma_per, prior, heights
+        truth.poses,
+        times,
+        indices,
+        weights,
+        beacons,
+        odometry,
+        noise,
+        prior_covariance(prior_sigma),
+        heights,
     )
     return times, position_bound_m(bounds)
 

@@ -1,68 +1,223 @@
-"""The PCRB that score reports is a bound: it uses the noise and the pings a run was made with,
-and a filter whose model matches the data does not beat it (RMSE / PCRB >= 0.9 pooled)."""
+"""The PCRB that score reports is a bound: it uses the model a run was made with (the noise,
+the pings that were heard, the prior the start was drawn from), and a filter whose model
+matches the data does not beat it (RMSE / PCRB >= 0.9 pooled over seeded runs) on the
+benchmark worlds and the demo's.
+
+What made ``make demo`` beat the bound 3x: the demo starts the robot docked, exactly where
+``--initial-pose`` says, but the bound assumed the start was drawn from the localiser's
+5 cm / 5 degree prior (that alone doubled it); and the demo's filter also uses the walls and
+the edges of the coverage triangles, information no Fisher bound holds (the worlds here have
+every scheduled beacon covering the whole route and no map). The test of the old ring world
+passed because there the start was drawn from that prior and every beacon covered the route.
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-from localize_helpers import ring_deployment_8, world_run
+import pytest
+from localize_helpers import RING_8, ring_deployment, ring_deployment_8, world_run
 
+from beaconnav.deployment import Beacon, CoverageModel, Deployment
+from beaconnav.ingest.events import RangeEvent
+from beaconnav.localize.coverage import BeaconTable
 from beaconnav.localize.filter import LocalizerConfig
+from beaconnav.localize.pcrb import (
+    RangeNoiseModel,
+    pcrb_along_pings,
+    position_bound_m,
+    range_fisher_mixture,
+)
 from beaconnav.localize.runner import Localizer
-from beaconnav.localize.score import bound_for_truth, parse_truth, read_json_lines
+from beaconnav.localize.score import Truth, bound_for_truth, parse_truth, read_json_lines
 from beaconnav.localize.sensor import RangeNoise
-from beaconnav.motion import OdometryNoise
-from beaconnav.sim import SimRangeNoise, WorldRun
+from beaconnav.motion import OdometryNoise, compose
+from beaconnav.sim import SimConfig, SimRangeNoise, World, WorldRun, simulate
+from beaconnav.sim.noise import RangeDraws, odometry_readings, received_ranges
 
 ODOMETRY = OdometryNoise(alpha1=0.01, alpha2=0.001, alpha3=0.01, alpha4=0.001)
 SIGMA_M = 0.02
 ROUTE = [(1.0, 1.0), (3.0, 1.0), (3.0, 3.0), (1.0, 3.0), (1.0, 1.0)]
+PRIOR_SIGMA = (0.05, 0.05, 5.0)
 PRIOR = np.diag([0.05**2, 0.05**2, math.radians(5.0) ** 2])
+ROOT = Path(__file__).resolve().parents[3]
+#: The demo's route and the beacons ``make demo`` places for it (place --seed 1), beacon 3 dead.
+DEMO_ROUTE = ROOT / "examples" / "office" / "office-route.yaml"
+DEMO_BEACONS = [
+    (3.3, 2.2),
+    (3.7, 2.2),
+    (13.4, 4.0),
+    (14.85, 4.0),
+    (9.4, 4.2),
+    (12.5, 4.2),
+    (7.9, 5.8),
+    (10.1, 6.0),
+]
 
 
-def _truth(run: WorldRun, tmp_path: Path, name: str) -> object:
+@dataclass(frozen=True)
+class BoundWorld:
+    """A benchmark world in which the filter's model matches the data."""
+
+    deployment: Deployment
+    world: World
+    config: SimConfig
+    filter: LocalizerConfig
+    #: True: the start is drawn from the prior, as the bound's default assumes; False: the
+    #: robot starts docked, exactly at the initial pose (the bound's prior is then zero).
+    start_from_prior: bool = True
+    seeds: tuple[int, ...] = (0, 1, 2, 3)
+    #: Ranges removed from the events between these times (the bench's gap worlds).
+    gap_s: tuple[float, float] | None = None
+    particles: int = 1000
+
+
+def _gaussian_filter(sigma_m: float, odometry: OdometryNoise) -> LocalizerConfig:
+    return LocalizerConfig(
+        n_particles=1000,
+        ranges=RangeNoise(sigma_m, 0.0, w_hit=1.0, w_nlos=0.0, w_rand=1e-6, z_max_m=10.0),
+        odometry=odometry,
+        alpha_fast=0.0,
+    )
+
+
+def _bench_room() -> Deployment:
+    # bench/bench_localize.py's room: triangles of 60 degrees reaching 6.5 m, aimed at the
+    # centre, so every beacon hears the whole square route.
+    return ring_deployment([(float(x), float(y)) for x, y in RING_8], coverage="triangle")
+
+
+def _demo_deployment() -> Deployment:
+    beacons = [Beacon(id=i + 1, x=x, y=y, theta_deg=0.0) for i, (x, y) in enumerate(DEMO_BEACONS)]
+    return Deployment(beacons=beacons, model=CoverageModel(coverage="disc", max_range_m=15.0))
+
+
+def _worlds() -> dict[str, BoundWorld]:
+    from beaconnav.sim import load_world
+
+    room_route = World.through([(1.0, 1.0), *ROUTE[1:], *ROUTE[1:]])
+    demo_noise = SimRangeNoise(0.01, outlier_prob=0.05, nlos_prob=0.05, dead_beacons=(3,))
+    return {
+        "ring, 2 cm Gaussian": BoundWorld(
+            ring_deployment_8(),
+            World.through(ROUTE),
+            SimConfig(odometry=ODOMETRY, ranges=SimRangeNoise(SIGMA_M)),
+            _gaussian_filter(SIGMA_M, ODOMETRY),
+        ),
+        "bench room, clean 1 cm": BoundWorld(
+            _bench_room(),
+            room_route,
+            SimConfig(ranges=SimRangeNoise(0.01)),
+            _gaussian_filter(0.01, OdometryNoise()),
+            seeds=(0, 1, 2),
+        ),
+        "bench room, 5 % outliers + 10 % NLOS (robust filter)": BoundWorld(
+            _bench_room(),
+            room_route,
+            SimConfig(ranges=SimRangeNoise(0.01, outlier_prob=0.05, nlos_prob=0.1)),
+            replace(LocalizerConfig(n_particles=1000), alpha_fast=0.0),
+            seeds=(0, 1, 2),
+        ),
+        "bench room, 10 s gap in the ranges": BoundWorld(
+            _bench_room(),
+            room_route,
+            SimConfig(ranges=SimRangeNoise(0.01)),
+            _gaussian_filter(0.01, OdometryNoise()),
+            # A gap is one draw of 10 s of dead reckoning per run: more runs for the spread.
+            seeds=tuple(range(8)),
+            gap_s=(15.0, 25.0),
+        ),
+        "demo route and beacons, docked start, outliers + NLOS + beacon 3 dead": BoundWorld(
+            _demo_deployment(),
+            load_world(DEMO_ROUTE),
+            SimConfig(ranges=demo_noise),
+            replace(LocalizerConfig(n_particles=1000), alpha_fast=0.0),
+            start_from_prior=False,
+            seeds=(1, 2, 3),
+        ),
+    }
+
+
+def _truth(run: WorldRun, tmp_path: Path, name: str, gap_s: tuple[float, float] | None) -> Truth:
+    lines = run.truth_lines()
+    if gap_s is not None:
+        # The ranges the bench removes were not heard: say so in the truth's ping lines.
+        import json
+
+        edited = [lines[0]]
+        for line in lines[1:]:
+            row = json.loads(line)
+            if "ping" in row and gap_s[0] < row["t"] < gap_s[1] and row["reported"] == "RANGE":
+                row["reported"] = "NO_BURST"
+            edited.append(json.dumps(row))
+        lines = edited
     path = tmp_path / name
-    path.write_text(run.truth_text())
+    path.write_text("".join(line + "\n" for line in lines))
     return parse_truth(read_json_lines(path, "truth", ("t", "x", "y", "theta_deg")))
 
 
-def test_that_a_matched_filter_does_not_beat_the_bound(tmp_path: Path) -> None:
-    deployment = ring_deployment_8()
+def _pooled(
+    case: BoundWorld, tmp_path: Path, prior_sigma: tuple[float, float, float] | None = None
+) -> tuple[float, float]:
+    """(pooled RMSE / PCRB with the bound's right prior, the same with ``prior_sigma``)."""
     squared_error = 0.0
     squared_bound = 0.0
-    for seed in range(4):
-        run = world_run(
-            deployment, ROUTE, seed=seed, odometry=ODOMETRY, ranges=SimRangeNoise(SIGMA_M)
-        )
-        times, bound = bound_for_truth(_truth(run, tmp_path, f"t{seed}.jsonl"), deployment)  # type: ignore[arg-type]
-        # The filter's model is the data's: Gaussian ranges of the same sigma, the same
-        # odometry alphas, a prior drawn as the bound assumes (true start + N(0, PRIOR)).
-        config = LocalizerConfig(
-            n_particles=1000,
-            ranges=RangeNoise(SIGMA_M, 0.0, w_hit=1.0, w_nlos=0.0, w_rand=1e-6, z_max_m=10.0),
-            odometry=ODOMETRY,
-            alpha_fast=0.0,
-        )
-        start = run.poses_at([0.0])[0] + np.random.default_rng(100 + seed).multivariate_normal(
-            np.zeros(3), PRIOR
-        )
+    squared_other = 0.0
+    right_prior = PRIOR_SIGMA if case.start_from_prior else (0.0, 0.0, 0.0)
+    for seed in case.seeds:
+        run = simulate(case.deployment, case.world, replace(case.config, seed=seed))
+        truth = _truth(run, tmp_path, f"t{seed}.jsonl", case.gap_s)
+        times, bound = bound_for_truth(truth, case.deployment, prior_sigma=right_prior)
+        other = bound
+        if prior_sigma is not None:
+            _t, other = bound_for_truth(truth, case.deployment, prior_sigma=prior_sigma)
+        start = run.poses_at([0.0])[0]
+        if case.start_from_prior:
+            # The start the localiser is told is the truth plus a draw from its prior.
+            start = start + np.random.default_rng(100 + seed).multivariate_normal(
+                np.zeros(3), PRIOR
+            )
         localizer = Localizer(
-            deployment,
-            config=config,
+            case.deployment,
+            config=case.filter,
             seed=seed,
             initial_pose=(start[0], start[1], start[2]),
             initial_covariance=PRIOR,
         )
         for event in run.events():
+            if (
+                case.gap_s is not None
+                and isinstance(event, RangeEvent)
+                and case.gap_s[0] < event.t_s < case.gap_s[1]
+            ):
+                continue
             estimate = localizer.feed(event)
             if estimate is None:
                 continue
             true = run.poses_at([estimate.t_s])[0]
             squared_error += (estimate.x_m - true[0]) ** 2 + (estimate.y_m - true[1]) ** 2
             squared_bound += float(np.interp(estimate.t_s, times, bound)) ** 2
-    assert math.sqrt(squared_error / squared_bound) >= 0.9
+            squared_other += float(np.interp(estimate.t_s, times, other)) ** 2
+    return (
+        math.sqrt(squared_error / squared_bound),
+        math.sqrt(squared_error / squared_other),
+    )
+
+
+@pytest.mark.parametrize("name", list(_worlds()))
+def test_that_a_matched_filter_does_not_beat_the_bound(name: str, tmp_path: Path) -> None:
+    case = _worlds()[name]
+    ratio, with_prior_assumed = _pooled(
+        case, tmp_path, None if case.start_from_prior else PRIOR_SIGMA
+    )
+    assert ratio >= 0.9, f"{name}: RMSE / PCRB = {ratio:.3f}"
+    if not case.start_from_prior:
+        # The mismatch this test guards against: a bound that assumes the start was drawn
+        # from the 5 cm / 5 degree prior, for a robot that started docked, is beaten.
+        assert with_prior_assumed < 0.9 * ratio
 
 
 def test_that_the_bound_counts_only_the_beacons_pinged_and_the_recorded_noise(
@@ -70,14 +225,78 @@ def test_that_the_bound_counts_only_the_beacons_pinged_and_the_recorded_noise(
 ) -> None:
     deployment = ring_deployment_8()
     run = world_run(deployment, ROUTE, seed=1, odometry=ODOMETRY, ranges=SimRangeNoise(SIGMA_M))
-    truth = _truth(run, tmp_path, "truth.jsonl")
-    _t, recorded = bound_for_truth(truth, deployment)  # type: ignore[arg-type]
-    _t, half_sigma = bound_for_truth(truth, deployment, sigma0_m=SIGMA_M / 2)  # type: ignore[arg-type]
+    truth = _truth(run, tmp_path, "truth.jsonl", None)
+    _t, recorded = bound_for_truth(truth, deployment)
+    _t, half_sigma = bound_for_truth(truth, deployment, sigma0_m=SIGMA_M / 2)
     assert float(np.mean(half_sigma)) < 0.8 * float(np.mean(recorded))
-    _t, all_eight = bound_for_truth(truth, deployment, schedule=(1, 2, 3, 4, 5, 6, 7, 8))  # type: ignore[arg-type]
-    _t, two = bound_for_truth(truth, deployment, schedule=(1, 2))  # type: ignore[arg-type]
+    _t, all_eight = bound_for_truth(truth, deployment, schedule=(1, 2, 3, 4, 5, 6, 7, 8))
+    _t, two = bound_for_truth(truth, deployment, schedule=(1, 2))
     assert float(np.mean(two)) > 1.2 * float(np.mean(all_eight))
     # The recorded pings are the default schedule's (all eight, one per 50 ms slot).
     assert abs(float(np.mean(all_eight)) - float(np.mean(recorded))) < 0.05 * float(
         np.mean(recorded)
     )
+    _t, docked = bound_for_truth(truth, deployment, prior_sigma=(0.0, 0.0, 0.0))
+    assert float(docked[0]) == 0.0
+    assert float(np.mean(docked)) < float(np.mean(recorded))
+
+
+@pytest.mark.parametrize(
+    "noise",
+    [
+        SimRangeNoise(0.01),
+        SimRangeNoise(0.01, 0.005),
+        SimRangeNoise(0.01, outlier_prob=0.2),
+        SimRangeNoise(0.01, nlos_prob=0.3, nlos_mean_m=0.05),
+        SimRangeNoise(0.02, 0.002, outlier_prob=0.05, nlos_prob=0.1),
+    ],
+)
+def test_that_the_range_information_is_that_of_the_simulators_noise(
+    noise: SimRangeNoise,
+) -> None:
+    """Fisher information = E[score^2]: the score of ranges drawn by the simulator's own
+    noise (``received_ranges``), by central differences of the bound's mixture density."""
+    from beaconnav.localize.pcrb import _mixture_density
+
+    true_range_m = 2.5
+    count = 200_000
+    model = RangeNoiseModel.from_json_dict({**noise.to_json_dict(), "outlier_max_m": 6.0})
+    draws = RangeDraws.draw(count, noise, np.random.default_rng(7))
+    measured, _outcome = received_ranges(
+        np.full(count, true_range_m), np.ones(count, dtype=bool), noise, draws, 6.0
+    )
+    step = 1e-4
+    score = (
+        np.log(_mixture_density(measured, true_range_m + step, model))
+        - np.log(_mixture_density(measured, true_range_m - step, model))
+    ) / (2 * step)
+    expected = float(range_fisher_mixture(np.array([true_range_m]), model)[0])
+    assert float(np.mean(score**2)) == pytest.approx(expected, rel=0.03)
+
+
+def test_that_the_bound_without_ranges_is_the_simulators_dead_reckoning_spread() -> None:
+    """The odometry part: the spread of poses dead-reckoned from the simulator's own readings
+    (noise drawn per 50 Hz tick) is the bound's covariance with no range heard."""
+    run = world_run(ring_deployment_8(), ROUTE[:3], seed=0, odometry=ODOMETRY)
+    increments = run.true_increments[1:]
+    rng = np.random.default_rng(3)
+    ends = []
+    for _ in range(300):
+        pose = (0.0, 0.0, 0.0)
+        for step in odometry_readings(increments, ODOMETRY, rng).tolist():
+            pose = compose(pose, (step[0], step[1], step[2]))
+        ends.append(pose)
+    # Dead-reckoned in the start's frame; the bound's end covariance, rotated into it.
+    truth = np.column_stack([run.odometry_t_us / 1e6, run.true_poses])
+    beacons = BeaconTable.from_deployment(ring_deployment_8())
+    times = np.array([0.0, float(truth[-1, 0])])
+    bounds = pcrb_along_pings(
+        truth, times, [0, 0], [0.0, 0.0], beacons, ODOMETRY, RangeNoiseModel(), np.zeros((3, 3))
+    )
+    c, s = math.cos(truth[0, 3]), math.sin(truth[0, 3])
+    rotation = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    expected = rotation @ bounds[-1] @ rotation.T
+    empirical = np.cov(np.array(ends).T)
+    assert np.trace(empirical[:2, :2]) == pytest.approx(np.trace(expected[:2, :2]), rel=0.2)
+    assert empirical[2, 2] == pytest.approx(expected[2, 2], rel=0.2)
+    assert float(position_bound_m(bounds)[-1]) > 0.0
