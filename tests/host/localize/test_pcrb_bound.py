@@ -35,6 +35,7 @@ from beaconnav.localize.runner import Localizer
 from beaconnav.localize.score import Truth, bound_for_truth, parse_truth, read_json_lines
 from beaconnav.localize.sensor import RangeNoise
 from beaconnav.motion import OdometryNoise, compose
+from beaconnav.protocol.constants import RANGE_CAPTURE_MAX_MM
 from beaconnav.sim import SimConfig, SimRangeNoise, World, WorldRun, simulate
 from beaconnav.sim.noise import RangeDraws, odometry_readings, received_ranges
 
@@ -92,7 +93,11 @@ def _bench_room() -> Deployment:
 
 def _demo_deployment() -> Deployment:
     beacons = [Beacon(id=i + 1, x=x, y=y, theta_deg=0.0) for i, (x, y) in enumerate(DEMO_BEACONS)]
-    return Deployment(beacons=beacons, model=CoverageModel(coverage="disc", max_range_m=15.0))
+    # Discs as far as the capture window reaches (farther ranges are TOO_FAR timeouts).
+    return Deployment(
+        beacons=beacons,
+        model=CoverageModel(coverage="disc", max_range_m=RANGE_CAPTURE_MAX_MM / 1000.0),
+    )
 
 
 def _worlds() -> dict[str, BoundWorld]:
@@ -215,9 +220,10 @@ def test_that_a_matched_filter_does_not_beat_the_bound(name: str, tmp_path: Path
     )
     assert ratio >= 0.9, f"{name}: RMSE / PCRB = {ratio:.3f}"
     if not case.start_from_prior:
-        # The mismatch this test guards against: a bound that assumes the start was drawn
-        # from the 5 cm / 5 degree prior, for a robot that started docked, is beaten.
-        assert with_prior_assumed < 0.9 * ratio
+        # The demo's mismatch: a bound that assumes the start was drawn from the 5 cm /
+        # 5 degree prior, for a robot that started docked, is much too large (measured: the
+        # pooled ratio 1.98 drops to 0.96 here; in make demo it fell to 0.32-0.38).
+        assert with_prior_assumed < 0.75 * ratio
 
 
 def test_that_the_bound_counts_only_the_beacons_pinged_and_the_recorded_noise(
