@@ -85,6 +85,13 @@ def _gaussian_filter(sigma_m: float, odometry: OdometryNoise) -> LocalizerConfig
     )
 
 
+def _robust_filter() -> LocalizerConfig:
+    # The default robust mixture, with the data's sigma (1 cm, not growing with the range).
+    return LocalizerConfig(
+        n_particles=1000, ranges=replace(RangeNoise(), sigma_per_m=0.0), alpha_fast=0.0
+    )
+
+
 def _bench_room() -> Deployment:
     # bench/bench_localize.py's room: triangles of 60 degrees reaching 6.5 m, aimed at the
     # centre, so every beacon hears the whole square route.
@@ -123,7 +130,7 @@ def _worlds() -> dict[str, BoundWorld]:
             _bench_room(),
             room_route,
             SimConfig(ranges=SimRangeNoise(0.01, outlier_prob=0.05, nlos_prob=0.1)),
-            replace(LocalizerConfig(n_particles=1000), alpha_fast=0.0),
+            _robust_filter(),
             seeds=(0, 1, 2),
         ),
         "bench room, 10 s gap in the ranges": BoundWorld(
@@ -139,7 +146,7 @@ def _worlds() -> dict[str, BoundWorld]:
             _demo_deployment(),
             load_world(DEMO_ROUTE),
             SimConfig(ranges=demo_noise),
-            replace(LocalizerConfig(n_particles=1000), alpha_fast=0.0),
+            _robust_filter(),
             start_from_prior=False,
             seeds=(1, 2, 3),
         ),
