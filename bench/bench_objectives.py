@@ -1,14 +1,15 @@
 """Placement objectives side by side: the paper's utility vs the route objective (issue 12).
 
 For each map (the bundled office, the paper's random hallway maps, and the real ROS maps in
-examples/maps/: the nav2 warehouse, the TurtleBot3 world SLAM map, the AWS small-house SLAM
-map) and each objective, ``beaconnav place`` places N beacons; then
-``beaconnav evaluate`` gives the paper's utility, the route's unheard fraction and longest
-blind stretch, and the worst single-beacon loss; and, where ``--runs`` > 0, the robot drives
-the route in the one simulated world (``beaconnav simulate``: the demo's noise, 5 % outliers,
-5 % NLOS, beacon 3 dead) and the particle filter localises it from the byte stream
-(``beaconnav localize``, docked start), scored against the truth (``beaconnav score``): the
-same simulator and filter as ``make demo``. Results: bench/results/objectives.md.
+examples/maps/: the Willow Garage office laser-SLAM map, the TurtleBot3 world SLAM map, the
+AWS small-house SLAM map, the nav2 warehouse) and each objective, ``beaconnav place`` places
+N beacons; then ``beaconnav evaluate`` gives the paper's utility, the route's unheard
+fraction and longest blind stretch, and the worst single-beacon loss; and, where ``--runs``
+> 0, the robot drives the route in the one simulated world (``beaconnav simulate``: the
+demo's noise, 5 % outliers, 5 % NLOS, beacon 3 dead) and the particle filter localises it
+from the byte stream (``beaconnav localize``, docked start), scored against the truth
+(``beaconnav score``): the same simulator and filter as ``make demo``. Results:
+bench/results/objectives.md.
 
     python -m bench.bench_objectives [--random-maps 3] [--runs 3] [--out FILE]
 """
@@ -20,6 +21,7 @@ import contextlib
 import io
 import json
 import math
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -37,6 +39,7 @@ RESULTS = ROOT / "bench" / "results" / "objectives.md"
 REAL_MAPS = ROOT / "examples" / "maps"
 #: (label, folder/stem in examples/maps, beacons, simulated runs scale)
 REAL: tuple[tuple[str, str, int, int], ...] = (
+    ("Willow Garage office (laser SLAM)", "willow-garage/willow", 8, 1),
     ("TurtleBot3 world (SLAM)", "turtlebot3-world/turtlebot3_world", 8, 1),
     ("AWS small house (SLAM)", "aws-small-house/small_house", 8, 1),
     ("nav2 warehouse", "nav2-warehouse/warehouse", 8, 0),
@@ -152,6 +155,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--runs", type=int, default=3, help="simulated runs per placement")
     parser.add_argument("--out", default=str(RESULTS))
     parser.add_argument(
+        "--route-time-limit",
+        type=float,
+        default=None,
+        help="place --time-limit (s, wall clock) for the route objective's runs (default none)",
+    )
+    parser.add_argument(
         "--only", action="append", help="only maps whose label contains this (repeatable)"
     )
     args = parser.parse_args(argv)
@@ -160,6 +169,8 @@ def main(argv: list[str] | None = None) -> None:
         work = Path(tmp)
         for label, map_file, route, beacons, scale in cases(args.random_maps, work, args.only):
             for objective, extra in OBJECTIVES:
+                if args.route_time_limit is not None and "--time-limit" not in extra:
+                    extra = [*extra, "--time-limit", f"{args.route_time_limit:g}"]
                 folder = work / f"{label}-{objective}".replace(" ", "_").replace(",", "")
                 folder.mkdir()
                 try:
@@ -172,10 +183,17 @@ def main(argv: list[str] | None = None) -> None:
     text = (
         "# Placement objectives side by side (bench/bench_objectives.py)\n\n"
         f"`python -m bench.bench_objectives --random-maps {args.random_maps} --runs "
-        f"{args.runs}`. RMSE: the one simulated world and the particle filter, as `make demo` "
+        f"{args.runs}"
+        + (
+            ""
+            if args.route_time_limit is None
+            else f" --route-time-limit {args.route_time_limit:g}"
+        )
+        + "`. RMSE: the one simulated world and the particle filter, as `make demo` "
         "(beacon 3 dead, 5 % outliers, 5 % NLOS, 1 cm jitter, docked start), seeds 1..runs. "
         "The warehouse: placement numbers only (no simulated runs). CPU seconds are the "
-        "place command's own; wall time on a shared machine.\n\n" + table(rows, args.runs) + "\n"
+        "place command's own; wall time on a shared machine (1-minute load average at the "
+        f"end {os.getloadavg()[0]:.1f} on 2 cores).\n\n" + table(rows, args.runs) + "\n"
     )
     Path(args.out).write_text(text, encoding="utf-8")
     print(f"wrote {args.out}")

@@ -1,15 +1,17 @@
 """Placement on real ROS maps (issue 12, part 3): time, peak memory, candidates, exact gaps.
 
-For each map in examples/maps/ (the nav2 warehouse, the TurtleBot3 world and the AWS small
+For each map in examples/maps/ (the Willow Garage office laser-SLAM map, 566 x 608 px: the
+issue's "600 x 600 px laser map"; the nav2 warehouse, the TurtleBot3 world and the AWS small
 house SLAM maps; sources and licences beside them) this runs ``beaconnav place`` as a child
-process (so its peak resident memory is the child's own ``ru_maxrss``):
+process (so its CPU time and peak resident memory are the child's own ``os.wait4`` rusage):
 
 * 16 beacons, the default (route) objective and ``best``: the goal is <= 2 min, <= 2 GB;
 * 8 beacons, ``--objective paper --algorithm exact --time-limit 60``: proven, or the gap;
 * 8 beacons, ``--objective paper --algorithm best``: exact must never be worse.
 
 It reports the candidate counts after each cleaning step (from place's summary line), CPU
-and wall seconds and peak RSS. Results: bench/results/real_maps.md.
+and wall seconds, peak RSS and the 1-minute load average when the run ended (the machine is
+shared: wall time is CPU time stretched by the load). Results: bench/results/real_maps.md.
 
     python -m bench.bench_real_maps [--only WORD] [--out FILE]
 """
@@ -33,6 +35,7 @@ RESULTS = ROOT / "bench" / "results" / "real_maps.md"
 MAPS = ROOT / "examples" / "maps"
 #: (label, folder/stem under examples/maps)
 REAL: tuple[tuple[str, str], ...] = (
+    ("Willow Garage office (laser SLAM, 566 x 608 px, 0.1 m)", "willow-garage/willow"),
     ("TurtleBot3 world (SLAM, 384 x 384 px, 0.05 m)", "turtlebot3-world/turtlebot3_world"),
     ("AWS small house (SLAM, 500 x 500 px, 0.05 m)", "aws-small-house/small_house"),
     ("nav2 warehouse (1006 x 1674 px, 0.03 m)", "nav2-warehouse/warehouse"),
@@ -44,6 +47,16 @@ RUNS: tuple[tuple[str, int, list[str]], ...] = (
         "paper, exact 60 s, 8",
         8,
         ["--objective", "paper", "--algorithm", "exact", "--time-limit", "60"],
+    ),
+)
+#: Extra runs per map (label word, run label, beacons, arguments): the drawn warehouse at 0.03
+#: m/cell with the staircase tolerance at one cell (docs/placement.md, "blind stretches").
+EXTRA: tuple[tuple[str, str, int, list[str]], ...] = (
+    (
+        "warehouse",
+        "route, best, 16, --staircase-tolerance-m 0.03",
+        16,
+        ["--staircase-tolerance-m", "0.03"],
     ),
 )
 SUMMARY = re.compile(
@@ -80,6 +93,7 @@ def place(map_file: Path, route: Path, beacons: int, extra: list[str], out: Path
         "route": score.get("route"),
         "counts": counts.groupdict() if counts else {},
         "summary": out_text.strip(),
+        "load_1min": os.getloadavg()[0],
     }
 
 
@@ -91,21 +105,22 @@ def main(argv: list[str] | None = None) -> None:
     lines = [
         "| map | run | mounting points: grid corners / real walls / simplified / near route "
         "| poses / heard | utility | gap | worst (cm) / longest blind (m) | CPU / wall (s) "
-        "| peak RSS (MB) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| peak RSS (MB) | load |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     with tempfile.TemporaryDirectory() as tmp:
         for label, stem in REAL:
             if args.only and not any(word in label for word in args.only):
                 continue
             folder, name = MAPS / Path(stem).parent, Path(stem).name
-            for run_label, beacons, extra in RUNS:
-                out = Path(tmp) / f"{name}-{beacons}-{len(extra)}.yaml"
+            runs = [*RUNS, *((r, b, e) for word, r, b, e in EXTRA if word in label)]
+            for run_label, beacons, extra in runs:
+                out = Path(tmp) / f"{name}-{beacons}-{abs(hash(run_label))}.yaml"
                 try:
                     m = place(folder / f"{name}.yaml", folder / f"{name}-route.yaml", beacons,
                               extra, out)  # fmt: skip
                 except RuntimeError as error:
-                    lines.append(f"| {label} | {run_label} | failed: {error} | | | | | | |")
+                    lines.append(f"| {label} | {run_label} | failed: {error} | | | | | | | |")
                     continue
                 c = m["counts"]
                 route = m["route"]
@@ -119,17 +134,16 @@ def main(argv: list[str] | None = None) -> None:
                     f"| {label} | {run_label} | {c.get('grid')} / {c.get('real')} / "
                     f"{c.get('simple')} / {c.get('near')} | {c.get('poses')} / {c.get('heard')} "
                     f"| {m['utility']:.2f} | {gap} | {route_text} | {m['cpu_s']:.0f} / "
-                    f"{m['wall_s']:.0f} | {m['peak_rss_mb']:.0f} |"
+                    f"{m['wall_s']:.0f} | {m['peak_rss_mb']:.0f} | {m['load_1min']:.1f} |"
                 )
                 print(lines[-1], flush=True)
     load = os.getloadavg()[0]
     text = (
         "# Placement on real ROS maps (bench/bench_real_maps.py)\n\n"
         f"`python -m bench.bench_real_maps`; load average at the end {load:.1f} on 2 shared "
-        "cores, so wall seconds carry other people's work; CPU seconds are the place "
-        "command's own. Peak RSS: `ru_maxrss` of each place child (`os.wait4`).\n\n"
-        + "\n".join(lines)
-        + "\n"
+        "cores, so wall seconds carry other people's work; CPU seconds (user + system) and "
+        "peak RSS (`ru_maxrss`) are each place child's own (`os.wait4`); load: the 1-minute "
+        "load average when that run ended.\n\n" + "\n".join(lines) + "\n"
     )
     Path(args.out).write_text(text, encoding="utf-8")
     print(f"wrote {args.out}")

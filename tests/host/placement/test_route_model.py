@@ -10,6 +10,8 @@ from beaconnav.placement.blind import solve_blind, windows
 from beaconnav.placement.route_model import (
     RouteModel,
     batch_keys,
+    best_of,
+    better,
     blind_stretches,
     longest_blind_m,
     route_problem,
@@ -151,3 +153,26 @@ def test_that_robust_swap_keys_are_the_worst_over_every_single_dead_beacon() -> 
         assert violation[move] == pytest.approx(v_ref.max(), abs=1e-12)
         assert worst[move] == pytest.approx(w_ref.max(), rel=1e-9)
         assert mean[move] == pytest.approx(m_ref.mean(), rel=1e-9)
+
+
+@pytest.mark.parametrize("robust", [0, 1])
+def test_that_pruned_swap_keys_drop_only_moves_that_cannot_beat_the_placement(robust: int) -> None:
+    for seed in range(4):
+        problem, rp = rp_for(seed, n=4)
+        location = problem.candidate_location
+        conflict = np.eye(int(location.max()) + 1, dtype=bool)
+        chosen = [int(c) for c in np.flatnonzero(problem.covers.any(axis=1))[[0, 3, 7, 12]]]
+        state = RouteState(rp, chosen, location, conflict, max_blind_m=None, robust=robust)
+        r_full, a_full, (v_full, w_full, m_full) = state.swap_moves()
+        r_cut, a_cut, (v_cut, w_cut, m_cut) = state.swap_moves(prune=True)
+        assert r_cut.tolist() == r_full.tolist() and a_cut.tolist() == a_full.tolist()
+        kept = np.isfinite(w_cut)
+        assert 0 < kept.sum() < kept.size  # the test has teeth: some moves dropped, not all
+        np.testing.assert_array_equal(w_cut[kept], w_full[kept])
+        np.testing.assert_array_equal(m_cut[kept], m_full[kept])
+        assert bool((w_full[~kept] > state.key[1]).all())  # none of them could win
+        assert np.isinf(m_cut[~kept]).all()
+        # ... so improve() takes the same move, if any move improves the placement.
+        full = best_of(v_full, w_full, m_full)
+        if better((v_full[full], w_full[full], m_full[full]), state.key):
+            assert best_of(v_cut, w_cut, m_cut) == full

@@ -29,6 +29,7 @@ import numpy as np
 from beaconnav._types import BoolArray, FloatArray, IntArray
 from beaconnav.errors import BeaconnavError
 from beaconnav.placement.route_model import (
+    TIE_RTOL,
     RouteProblem,
     best_of,
     better,
@@ -139,13 +140,23 @@ class RouteState:
         return ok
 
     def _keys(
-        self, base: IntArray, removed: IntArray, added: IntArray, first: IntArray
+        self,
+        base: IntArray,
+        removed: IntArray,
+        added: IntArray,
+        first: IntArray,
+        cutoff: float | None = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Keys of b rows: row i is ``self.bases[base[i]]`` minus candidate ``removed[i]`` plus
         ``added[i]`` (k: none), which differs from the base from sample ``first[i]`` on.
 
         The rows run together, sorted by ``first``: a row joins the recursion at its first
         changed sample with the base's cached prior there, so only what changes is computed.
+
+        ``cutoff`` (the worst error a move must stay under to be better than the current
+        placement; only for the plain worst, no blind-stretch constraint): a row whose
+        weighted error has passed it is dropped from the recursion, its worst and mean
+        reported as inf. The rows that stay get exactly the keys they get without it.
         """
         rp = self.rp
         b = base.size
@@ -160,6 +171,10 @@ class RouteState:
         active = 0
         start = int(first_s[0]) if b else s
         table = rp.info_by_sample
+        # Working rows (sorted by first); pos: their column in sigma_t (sorted order).
+        pos = np.arange(b)
+        running = np.zeros(b)  # each working row's worst weighted error so far
+        pruned = np.zeros(b, dtype=bool)  # by column
         for j in range(start, s):
             if j > start and active:
                 p[:active] = predict(p[:active], rp.step_m[j], rp.heading_rad[j], rp.process[j])
@@ -176,8 +191,21 @@ class RouteState:
                 y[:, 1] += rows[:, 1]
                 y[:, 3] += rows[:, 2]
                 p[:active] = inverse_sym3(y)
-            sigma_t[j, :active] = np.sqrt(np.maximum(p[:active, 0] + p[:active, 3], 0.0))
+            sig = np.sqrt(np.maximum(p[:active, 0] + p[:active, 3], 0.0))
+            sigma_t[j, pos[:active]] = sig
+            if cutoff is not None and active:
+                np.maximum(running[:active], sig * rp.weight[j], out=running[:active])
+                kill = running[:active] > cutoff
+                if kill.any():
+                    pruned[pos[:active][kill]] = True
+                    keep = np.ones(first_s.size, dtype=bool)
+                    keep[:active] = ~kill
+                    p, first_s, base_s = p[keep], first_s[keep], base_s[keep]
+                    rem_s, add_s, pos, running = rem_s[keep], add_s[keep], pos[keep], running[keep]
+                    active -= int(kill.sum())
         worst, mean = route_scores(rp, sigma_t.T)
+        worst[pruned] = np.inf
+        mean[pruned] = np.inf
         inverse = np.empty_like(order)
         inverse[order] = np.arange(b)
         violation = np.zeros(b)
@@ -206,12 +234,15 @@ class RouteState:
         return options, keys
 
     def swap_moves(
-        self,
+        self, prune: bool = False
     ) -> tuple[IntArray, IntArray, tuple[FloatArray, FloatArray, FloatArray]]:
         """Robust keys of replacing ``chosen[r]`` by ``a`` for every allowed (r, a).
 
         A move's placement loses K beacons either among the others (then it is a base that
         kept r, minus r plus a) or including a (then it is a base that lost r: unchanged).
+        ``prune``: moves that cannot be better than the current placement (their error passes
+        its worst somewhere) may get worst and mean inf instead of their keys (``_keys``);
+        only without a blind-stretch constraint and with the plain worst (quantile 1).
         """
         rp = self.rp
         n = len(self.chosen)
@@ -237,7 +268,11 @@ class RouteState:
         rem = chosen[r_idx[move_of_row]]
         add = a_idx[move_of_row]
         first = np.minimum(rp.first_heard[rem], rp.first_heard[add])
-        rows_v, rows_w, rows_m = self._keys(base_of_row, rem, add, first)
+        cutoff = None
+        if prune and self.max_blind_m is None and rp.quantile >= 1.0:
+            # better(): a worst above this (with no violation anywhere) never wins.
+            cutoff = self.key[1] * (1 + TIE_RTOL) + 1e-15
+        rows_v, rows_w, rows_m = self._keys(base_of_row, rem, add, first, cutoff)
         shape = (r_idx.size, per_move)
         v = rows_v.reshape(shape).max(axis=1)
         w = rows_w.reshape(shape).max(axis=1)
@@ -281,7 +316,7 @@ def greedy(state: RouteState, n: int, rng: np.random.Generator, rcl: int) -> Non
 
 def improve(state: RouteState, deadline: float | None = None) -> Key:
     while True:
-        r_idx, a_idx, keys = state.swap_moves()
+        r_idx, a_idx, keys = state.swap_moves(prune=True)
         if r_idx.size == 0:
             return state.key
         best = best_of(*keys)
