@@ -1,5 +1,6 @@
 # beaconnav: one entry point for people and CI (.ci/run calls `make test`).
 #   make demo    run the main job on the bundled example
+#   make demo-sim   the same route through the real images in the firmware simulator (no hardware)
 #   make test    everything: generated-code check, lint, native firmware tests, pytest, AVR builds
 #   make check-tools   every external tool and runtime the build calls is installed (tools/tools.txt)
 #   make firmware / fuzz / bench / bench-placement / bench-papers / generate / format
@@ -11,7 +12,7 @@ PY := $(VENV)/bin/python
 BUILD := build
 JOBS ?= 2
 
-.PHONY: all setup check-tools demo test generate check-generated lint format format-check \
+.PHONY: all setup check-tools demo demo-sim test generate check-generated lint format format-check \
         native-tests pytest firmware sim fuzz fuzz-short bench bench-placement bench-decompose bench-papers clean vectors
 
 all: test
@@ -107,6 +108,11 @@ bench-papers: setup
 # ---------------------------------------------------------------------------- demo
 demo: setup check-tools
 	$(PY) -m tools.demo
+
+# The demo's route through the real images in the firmware simulator, read over its pty
+# (hardware/sim/README.md): into out/demo-sim/.
+demo-sim: setup check-tools firmware sim
+	$(PY) -m tools.demo --firmware
 
 clean:
 	rm -rf $(BUILD)

@@ -216,10 +216,77 @@ def refresh_docs_images() -> None:
     print(f"demo: refreshed {relative(DOCS_IMAGES)}/")
 
 
+def firmware_main() -> int:
+    """`make demo-sim`: the demo's route through the real images (hardware/sim) over the
+    simulated robot's pty instead of the Python world's model of the board; one run."""
+    started = time.perf_counter()
+    out = ROOT / "out" / "demo-sim"
+    out.mkdir(parents=True, exist_ok=True)
+    floor, route = EXAMPLE / "office.yaml", EXAMPLE / "office-route.yaml"
+    deployment = out / "deployment.yaml"
+    step(
+        "1. place 8 beacons for the route (as `make demo` does)",
+        f"place --map {floor} --path {route} --beacons 8 --algorithm exact --max-blind-m 3"
+        " --robust 1 --seed 1"
+        f" --out {deployment}".split(),
+    )
+    waypoints = yaml.safe_load(route.read_text(encoding="utf-8"))["waypoints"]
+    (x0, y0), (x1, y1) = ((w["x"], w["y"]) for w in waypoints[:2])
+    initial_pose = f"{x0},{y0},{math.degrees(math.atan2(y1 - y0, x1 - x0)):.1f}"
+    seed = SEEDS[0]
+    run, truth, odometry = out / "run.bin", out / "truth.jsonl", out / "odometry.csv"
+    poses, score_file = out / "poses.jsonl", out / "score.json"
+    build = ROOT / "build"
+    step(
+        f"2. drive the route through the firmware simulator: the real robot and beacon images, "
+        f"1 cm range jitter, beacon {DEAD_BEACON} dead; the host reads the robot's pty",
+        f"simulate --firmware --map {floor} --path {route} --deployment {deployment}"
+        f" --seed {seed} --jitter-mm 10 --dead-beacon {DEAD_BEACON}"
+        f" --sim-binary {build / 'sim' / 'beaconnav-sim'}"
+        f" --robot-elf {build / 'avr' / 'robot' / 'robot.elf'}"
+        f" --beacon-elf {build / 'avr' / 'beacon' / 'beacon.elf'}"
+        f" --out {run} --truth {truth} --odometry-out {odometry}"
+        f" --scene-out {out / 'scene.yaml'}".split(),
+    )
+    step(
+        "3. localise from what the host read (particle filter, docked start, the world's "
+        "odometry: the board sends none)",
+        f"localize --deployment {deployment} --map {floor} --replay {run} --odometry {odometry}"
+        f" --initial-pose {initial_pose} --seed {seed} --out {poses}".split(),
+    )
+    step(
+        "4. score against the truth and the posterior Cramer-Rao bound",
+        f"score --truth {truth} --poses {poses} --deployment {deployment} --map {floor}"
+        f" --png {out / 'trajectory.png'} --json-out {score_file}".split(),
+    )
+    score = json.loads(score_file.read_text(encoding="utf-8"))
+    ratio = score.get("error_over_pcrb")
+    text = f"localisation RMSE {score['rmse_m']:.3f} m, p95 {score['p95_m']:.3f} m" + (
+        f", RMSE over the PCRB {ratio:.2f}" if ratio else ""
+    )
+    (out / "summary.md").write_text(
+        "# beaconnav demo-sim: the office route through the firmware simulator\n\n"
+        "Made by `make demo-sim` (tools/demo.py --firmware). The robot and beacon images run in "
+        "hardware/sim; the host read the simulated robot's USB serial port over a pty.\n\n"
+        f"- {text} (one run, seed {seed}, beacon {DEAD_BEACON} dead)\n",
+        encoding="utf-8",
+    )
+    print(f"\ndemo-sim: done in {time.perf_counter() - started:.0f} s; files in {relative(out)}/")
+    print(f"demo-sim: {text}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--docs", action="store_true", help="also refresh docs/images/")
+    parser.add_argument(
+        "--firmware",
+        action="store_true",
+        help="`make demo-sim`: one run through the firmware simulator, into out/demo-sim/",
+    )
     args = parser.parse_args(argv)
+    if args.firmware:
+        return firmware_main()
     started = time.perf_counter()
     runs = OUT / "runs"
     runs.mkdir(parents=True, exist_ok=True)

@@ -335,6 +335,11 @@ def budget_cases() -> list[Case]:
              r"bad\.yaml:3: field beacons\[0\]\.x: 1e\+308 is outside the accepted range",
              files={"bad.yaml": "format: beaconnav-deployment\nversion: 1\nbeacons: [{id: 1, "
                     "x: 1.0e+308, y: 0, theta_deg: 0}]\nmodel: {coverage: disc, max_range_m: 3}\n"}),
+        Case("simulate-firmware-without-the-simulator",
+             simulate("--firmware", "--sim-binary", "no-sim", "--odometry-out", "o.csv"),
+             r"the firmware simulator no-sim is missing: build it with `make sim`"),
+        Case("simulate-odometry-out-without-firmware", simulate("--odometry-out", "o.csv"),
+             r"--odometry-out needs --firmware"),
         Case("simulate-beacon-130-m-off-the-map", simulate("--deployment", "far.yaml"),
              r"far\.yaml: beacon 9 \(beacons\[0\]\) at \(130, 2\) is off the map",
              files={"far.yaml": "format: beaconnav-deployment\nversion: 1\nmodel: {coverage: "

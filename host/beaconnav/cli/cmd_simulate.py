@@ -17,6 +17,7 @@ import argparse
 import os
 import sys
 import time
+from pathlib import Path
 
 from beaconnav.cli.argtypes import (
     add_budget_arguments,
@@ -43,6 +44,12 @@ from beaconnav.protocol.constants import (
     TIMING_DEFAULT_SLOT_US,
     TIMING_SLOT_MAX_US,
     TIMING_SLOT_MIN_US,
+)
+from beaconnav.sim.firmware import (
+    DEFAULT_BEACON_ELF,
+    DEFAULT_ROBOT_ELF,
+    DEFAULT_SIM_BINARY,
+    FirmwareTools,
 )
 from beaconnav.sim.noise import SimRangeNoise
 from beaconnav.sim.schedule import (
@@ -215,6 +222,36 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         default=0,
         help="robot clock at the start, 0..2^32-1 (to exercise its 2^32 us wrap)",
     )
+    group = parser.add_argument_group(
+        "firmware in the loop (hardware/sim/README.md; build with `make firmware sim`)"
+    )
+    group.add_argument(
+        "--firmware",
+        action="store_true",
+        help="run the route through the real robot and beacon images in the firmware simulator "
+        "and read the robot over its pty: --out gets what the host read, --truth the world's "
+        "poses with the firmware's pings",
+    )
+    group.add_argument(
+        "--odometry-out",
+        help="--firmware: the world's odometry (the board sends none) as a CSV for "
+        "`beaconnav localize --odometry`, in the clock of --out",
+    )
+    group.add_argument(
+        "--sim-binary",
+        default=str(DEFAULT_SIM_BINARY),
+        help=f"--firmware: the simulator (default {DEFAULT_SIM_BINARY}, from `make sim`)",
+    )
+    group.add_argument(
+        "--robot-elf",
+        default=str(DEFAULT_ROBOT_ELF),
+        help=f"--firmware: robot image (default {DEFAULT_ROBOT_ELF}, from `make firmware`)",
+    )
+    group.add_argument(
+        "--beacon-elf",
+        default=str(DEFAULT_BEACON_ELF),
+        help=f"--firmware: beacon image (default {DEFAULT_BEACON_ELF}, from `make firmware`)",
+    )
     add_budget_arguments(parser, "max_cells", "max_samples", "max_duration_s")
     parser.set_defaults(func=with_budget(run))
 
@@ -244,8 +281,15 @@ def run(args: argparse.Namespace) -> int:
             "--out": (args.out, "host-link"),
             "--truth": (args.truth, "truth"),
             "--scene-out": (args.scene_out, "scene"),
+            "--odometry-out": (args.odometry_out, "csv"),
         },
     )
+    tools = None
+    if args.firmware:
+        tools = FirmwareTools(Path(args.sim_binary), Path(args.robot_elf), Path(args.beacon_elf))
+        tools.check()
+    elif args.odometry_out is not None:
+        raise BeaconnavError("--odometry-out needs --firmware (the world's stream has odometry)")
     deployment = load_deployment(args.deployment)
     check_radio_ids(deployment, "simulate a robot board's radio traffic")
     spec = load_path(args.path)
@@ -300,6 +344,8 @@ def run(args: argparse.Namespace) -> int:
         ),
         odometry=OdometryNoise(*args.alpha),
     )
+    if tools is not None:
+        return _run_firmware(args, deployment, world, config, tools)
     started = time.perf_counter()
     result = simulate(deployment, world, config)
     wire = result.wire()
@@ -315,6 +361,35 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"beaconnav simulate: {result.summary()}; {len(wire)} bytes to {args.out}; "
         f"{elapsed_s:.2f} s ({result.duration_s / max(elapsed_s, 1e-9):.0f}x real time)",
+        file=sys.stderr,
+    )
+    return 0
+
+
+def _run_firmware(
+    args: argparse.Namespace,
+    deployment: Deployment,
+    world: World,
+    config: SimConfig,
+    tools: FirmwareTools,
+) -> int:
+    from beaconnav.sim.firmware import run_firmware
+    from beaconnav.sim.scene import scene_notes
+
+    for note in scene_notes(config):
+        print(f"beaconnav simulate: --firmware: {note}", file=sys.stderr)
+    run = run_firmware(deployment, world, config, tools)
+    outputs: dict[str | os.PathLike[str], str | bytes] = {
+        args.out: run.wire,
+        args.truth: run.truth_text,
+    }
+    if args.odometry_out is not None:
+        outputs[args.odometry_out] = run.odometry_csv
+    if args.scene_out is not None:
+        outputs[args.scene_out] = _scene_text(deployment, world, config)
+    write_files_atomic(outputs)
+    print(
+        f"beaconnav simulate: --firmware: {run.summary()}; {len(run.wire)} bytes to {args.out}",
         file=sys.stderr,
     )
     return 0
