@@ -41,10 +41,10 @@ DRIVE_FROM_S = 2.5
 DURATION_S = DRIVE_FROM_S + 6.0 / SPEED_MPS + 0.5
 #: The error is judged while the robot drives, from this long after it set off: without
 #: odometry (the board sends none) the filter holds on to the pose it rested at until its
-#: injection of particles from the recent ranges takes over (measured: up to 0.53 m behind
+#: injection of particles from the recent ranges takes over (measured: up to 0.53-0.66 m behind
 #: in the first second, then tracking about 3 cm behind the robot at 0.5 m/s).
 LET_GO_S = 1.5
-MAX_ERROR_M = 0.15  # measured 0.108 (at a corner), RMS 0.036
+MAX_ERROR_M = 0.15  # measured 0.058 to 0.108 (at a corner), RMS 0.035 to 0.036
 RMS_ERROR_M = 0.05
 BEACONS = [
     {"id": 1, "x": 0.0, "y": 0.0, "theta_deg": 45.0},
