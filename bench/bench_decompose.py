@@ -47,6 +47,15 @@ from beaconnav.placement.inputs import candidates_for, load_inputs, problem_for
 from beaconnav.placement.problem import PlacementProblem
 from beaconnav.placement.search import solve
 from bench.notes import with_notes
+from bench.tasktime import (
+    TABLE_HEADER,
+    JobTimes,
+    job_times,
+    load_1min,
+    speedup_line,
+    table_row,
+    timing,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "decompose.md"
@@ -138,39 +147,42 @@ def _noop(x: int) -> int:
 
 def part_speedup(problem: PlacementProblem, beacons: int) -> list[str]:
     tasks = region_tasks(problem, beacons)
-    rows = []
+    jobs: dict[int, JobTimes] = {}
+    startups: dict[int, float] = {}
     placements = []
     for workers in (1, 2):
-        before = load()
         started = time.perf_counter()
         run_tasks(_noop, [0], EngineChoice(workers=workers), progress=False)
-        startup = time.perf_counter() - started
+        startups[workers] = time.perf_counter() - started
+        before = load_1min()
         started = time.perf_counter()
-        results = run_tasks(solve_region, tasks, EngineChoice(workers=workers), progress=False)
+        timed = run_tasks(
+            timing(solve_region), tasks, EngineChoice(workers=workers), progress=False
+        )
         wall = time.perf_counter() - started
-        work = sum(r.runtime_s for r in results)
-        placements.append([r.chosen for r in results])
-        rows.append((workers, wall, startup, work, before, load()))
-    speedup = rows[0][1] / rows[1][1]
-    net = (rows[0][1] - rows[0][2]) / (rows[1][1] - rows[1][2])
+        placements.append([t.result.chosen for t in timed])
+        jobs[workers] = job_times(workers, wall, timed, (before, load_1min()))
+        print(table_row(jobs[workers]), flush=True)
+    gross = jobs[1].wall_s / jobs[2].wall_s
+    net = {w: replace(jobs[w], wall_s=jobs[w].wall_s - startups[w]) for w in (1, 2)}
+    speedup = speedup_line(net[1], net[2], "region phase, cluster start-up excluded")
+    print(speedup, flush=True)
     lines = [
         f"## Region phase: 1 vs 2 worker processes ({len(tasks)} regions, {beacons} beacons)",
         "",
         "`run_tasks(solve_region, tasks, EngineChoice(workers=w))`, `best` per region with no "
         "time limit (the same work in both runs). Cluster start-up: a separate one-task job "
-        "on a fresh cluster of the same size.",
+        "on a fresh cluster of the same size, taken out of the speed-up. Each region's own CPU "
+        "and wall time are measured in its worker (`bench/tasktime.py`): *core share* = a "
+        "task's CPU / its wall (1.0 when it had a core to itself), *cores used* = the tasks' "
+        "CPU per second of the job's wall time (at most the worker count).",
         "",
-        "| workers | wall (s), start-up included | cluster start-up (s) | sum of region solve "
-        "times (s) | load before / after |",
-        "| --- | --- | --- | --- | --- |",
-        *(
-            f"| {w} | {wall:.1f} | {su:.1f} | {work:.1f} | {b} / {a} |"
-            for w, wall, su, work, b, a in rows
-        ),
+        TABLE_HEADER[0] + " cluster start-up (s) |",
+        TABLE_HEADER[1] + " --- |",
+        *(f"{table_row(jobs[w])} {startups[w]:.1f} |" for w in (1, 2)),
         "",
-        f"Speed-up 2 vs 1 workers: {speedup:.2f}x with start-up, {net:.2f}x without "
-        "(wall minus the start-up job's time). "
-        f"Region placements identical with 1 and 2 workers: "
+        f"{speedup}.",
+        f"With start-up: {gross:.2f}x. Region placements identical with 1 and 2 workers: "
         f"{'yes' if placements[0] == placements[1] else 'NO'}.",
         "",
     ]
@@ -227,7 +239,7 @@ def part_scaling(widths: list[float]) -> tuple[list[str], list[tuple[int, int, f
     return lines, points
 
 
-def plot(points: list[tuple[int, int, float]]) -> None:
+def plot(points: list[tuple[int, int, float]], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -244,7 +256,7 @@ def plot(points: list[tuple[int, int, float]]) -> None:
     axes.set_title("decomposed placement, 2 workers")
     axes.grid(True, which="both", alpha=0.3)
     figure.tight_layout()
-    figure.savefig(PLOT, dpi=100)
+    figure.savefig(path, dpi=100)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -257,6 +269,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     parts = args.parts.split(",")
     started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    clock_s = time.perf_counter()
     lines = [
         "# Decomposed placement on Dask (bench/bench_decompose.py)",
         "",
@@ -280,9 +293,10 @@ def main(argv: list[str] | None = None) -> None:
         write(part_speedup(problem, args.beacons))
     if "scaling" in parts:
         scaling, points = part_scaling([float(w) for w in args.widths.split(",")])
-        plot(points)
-        write([*scaling, f"![time vs candidates]({PLOT.name})", ""])
-    print(f"wrote {out}")
+        picture = PLOT if out == RESULTS else out.with_name(f"{out.stem}-scaling.png")
+        plot(points, picture)
+        write([*scaling, f"![time vs candidates]({picture.name})", ""])
+    print(f"wrote {out} in {time.perf_counter() - clock_s:.0f} s")
 
 
 if __name__ == "__main__":

@@ -127,6 +127,36 @@ def connect(address: str) -> Any:
         ) from None
 
 
+def check_workers(client: Any, address: str) -> None:
+    """Refuse a cluster whose workers cannot import beaconnav (or have another version):
+    Dask itself only logs, on the worker, that it could not unpickle a task, drops that
+    worker, and the job waits for ever. Workers that join after this check are not checked."""
+    import beaconnav
+
+    def installed() -> str:  # nested: it goes to the workers by value, not by module name
+        import importlib
+
+        try:
+            module = importlib.import_module("beaconnav")
+        except ImportError as error:
+            return f"error: {str(error) or type(error).__name__}"
+        return str(getattr(module, "__version__", "unknown"))
+
+    answers: dict[str, str] = client.run(installed)
+    for worker, answer in sorted(answers.items()):
+        if answer.startswith("error: "):
+            raise BeaconnavError(
+                f"dask worker {worker} (scheduler {address}) cannot import beaconnav "
+                f"({answer.removeprefix('error: ')}): install beaconnav "
+                f"{beaconnav.__version__} on every worker"
+            )
+        if answer != beaconnav.__version__:
+            raise BeaconnavError(
+                f"dask worker {worker} (scheduler {address}) has beaconnav {answer}, this "
+                f"client {beaconnav.__version__}: install the same version on every worker"
+            )
+
+
 def check_choice(choice: EngineChoice) -> None:
     """Refuse a bad choice before any work: ``--workers`` below 1 or with a scheduler, or a
     scheduler that does not answer (one line within :data:`CONNECT_TIMEOUT_S`). Commands that
@@ -167,6 +197,7 @@ def _on_dask(
     with ExitStack() as stack:
         if address is not None:
             client = stack.enter_context(connect(address))
+            check_workers(client, address)
         else:
             cluster = stack.enter_context(
                 LocalCluster(  # type: ignore[no-untyped-call]

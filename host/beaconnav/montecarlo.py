@@ -166,20 +166,25 @@ def one_run(task: RunTask) -> RunResult:
     )
 
 
+def rmse_distribution(rmse_m: list[float]) -> dict[str, float]:
+    """Mean, median, p90, min and max of per-run RMSEs (the one summary of both kinds of job)."""
+    rmse = np.asarray(rmse_m, dtype=np.float64)
+    return {
+        "mean": float(rmse.mean()),
+        "median": float(np.median(rmse)),
+        "p90": float(np.percentile(rmse, 90)),
+        "min": float(rmse.min()),
+        "max": float(rmse.max()),
+    }
+
+
 def summarise(results: list[RunResult]) -> dict[str, Any]:
     """RMSE distribution over the runs, the worst run, blind stretches."""
-    rmse = np.array([r.rmse_m for r in results])
     blind = np.array([r.longest_blind_m for r in results])
     worst = max(results, key=lambda r: r.rmse_m)
     return {
         "runs": len(results),
-        "rmse_m": {
-            "mean": float(rmse.mean()),
-            "median": float(np.median(rmse)),
-            "p90": float(np.percentile(rmse, 90)),
-            "min": float(rmse.min()),
-            "max": float(rmse.max()),
-        },
+        "rmse_m": rmse_distribution([r.rmse_m for r in results]),
         "worst_run": worst.to_json_dict(),
         "max_error_m": float(max(r.max_error_m for r in results)),
         "longest_blind_m": {"median": float(np.median(blind)), "max": float(blind.max())},
@@ -263,17 +268,11 @@ def localize_recording(task: RecordingTask) -> RecordingResult:
 
 
 def summarise_recordings(results: list[RecordingResult]) -> dict[str, Any]:
-    rmse = np.array([r.rmse_m for r in results])
+    """RMSE distribution over the recordings and the worst one."""
     worst = max(results, key=lambda r: r.rmse_m)
     return {
         "recordings": len(results),
-        "rmse_m": {
-            "mean": float(rmse.mean()),
-            "median": float(np.median(rmse)),
-            "p90": float(np.percentile(rmse, 90)),
-            "min": float(rmse.min()),
-            "max": float(rmse.max()),
-        },
+        "rmse_m": rmse_distribution([r.rmse_m for r in results]),
         "worst": worst.to_json_dict(),
         "per_recording": [r.to_json_dict() for r in results],
     }

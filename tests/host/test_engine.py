@@ -261,3 +261,69 @@ def test_an_unreachable_scheduler_is_refused_before_any_work() -> None:
     with pytest.raises(BeaconnavError, match="did not answer"):
         check_choice(EngineChoice(scheduler=address))
     assert time.monotonic() - started < 10.0
+
+
+# ------------------------------------------------------------------ a folder of recordings
+
+
+@pytest.fixture(scope="module")
+def recordings(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str, dict[str, bytes]]:
+    """Two office recordings and a bad one, localised in this process (the reference)."""
+    from beaconnav.cli import main
+    from tests.host.cli.test_localize_folder import localize_folder, recordings_with_a_bad_one
+
+    tmp_path = tmp_path_factory.mktemp("recordings")
+    folder, deployment = recordings_with_a_bad_one(tmp_path)
+    here = tmp_path / "here"
+    here.mkdir()
+    assert main(localize_folder(folder, deployment, here)) == 1  # bad.bin failed
+    return folder, deployment, {p.name: p.read_bytes() for p in here.iterdir()}
+
+
+def _localized_on(engine: list[str], recordings: tuple[Path, str, dict[str, bytes]]) -> None:
+    from beaconnav.cli import main
+    from tests.host.cli.test_localize_folder import localize_folder
+
+    folder, deployment, here = recordings
+    there = folder.parent / f"there-{len(list(folder.parent.iterdir()))}"
+    there.mkdir()
+    assert main(localize_folder(folder, deployment, there, *engine)) == 1  # bad.bin again
+    assert sorted(here) == ["run1.poses.jsonl", "run2.poses.jsonl"]
+    assert {p.name: p.read_bytes() for p in there.iterdir()} == here
+
+
+def test_a_folder_of_recordings_on_two_worker_processes_equals_in_process(
+    recordings: tuple[Path, str, dict[str, bytes]],
+) -> None:
+    _localized_on(["--workers", "2"], recordings)
+
+
+def test_a_folder_of_recordings_on_a_dask_scheduler_and_worker_pair_equals_in_process(
+    recordings: tuple[Path, str, dict[str, bytes]], scheduler_and_worker: str
+) -> None:
+    _localized_on(["--scheduler", scheduler_and_worker], recordings)
+
+
+def test_a_worker_that_cannot_import_beaconnav_is_one_line_naming_the_cause(
+    tmp_path: Path,
+) -> None:
+    from distributed import LocalCluster
+
+    blocker = tmp_path / "no_beaconnav.py"
+    # A Dask preload runs in the worker at start: this worker is as if beaconnav were absent.
+    blocker.write_text('import sys\n\nsys.modules["beaconnav"] = None\n', encoding="utf-8")
+    with LocalCluster(  # type: ignore[no-untyped-call]
+        n_workers=1,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        preload=[str(blocker)],
+        silence_logs=40,
+    ) as cluster:
+        address = cluster.scheduler_address
+        with pytest.raises(BeaconnavError, match="cannot import beaconnav") as raised:
+            run_tasks(one_run, small_job(runs=1), EngineChoice(scheduler=address), progress=False)
+    message = str(raised.value)
+    assert "import of beaconnav halted" in message  # the worker's own reason
+    assert "install beaconnav" in message
+    assert "\n" not in message

@@ -1017,6 +1017,16 @@ def large_floor_cases() -> list[Case]:
         Case("score-runs-not-a-directory", ("score", "--runs", "plan.yaml", *DEP), r"--runs plan\.yaml: not a directory"),
         Case("score-runs-scheduler-unreachable", ("score", "--runs", "runs", *DEP, "--scheduler", NO_SCHEDULER),
              rf"dask scheduler {NO_SCHEDULER} did not answer within 5 s", setup=_runs_folder),
+        Case("localize-recordings-not-a-directory", ("localize", "--recordings", "plan.yaml", *DEP,
+             "--out-dir", "."), r"--recordings plan\.yaml: not a directory"),
+        Case("localize-recordings-out-dir-missing", ("localize", "--recordings", "runs", *DEP,
+             "--out-dir", "nowhere"), r"--out-dir nowhere: not a directory \(create it first\)",
+             setup=_runs_folder),
+        Case("localize-recordings-scheduler-unreachable", ("localize", "--recordings", "runs", *DEP,
+             "--out-dir", ".", "--scheduler", NO_SCHEDULER),
+             rf"dask scheduler {NO_SCHEDULER} did not answer within 5 s", setup=_runs_folder),
+        Case("localize-workers-without-recordings", (*localize(), "--workers", "2"),
+             r"--workers applies to --recordings DIR"),
     ]  # fmt: skip
 
 

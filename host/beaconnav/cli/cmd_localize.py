@@ -30,6 +30,7 @@ import numpy as np
 
 from beaconnav.cli.argtypes import (
     add_budget_arguments,
+    add_engine_arguments,
     allow_negative_values,
     finite_float,
     finite_non_negative_float,
@@ -39,6 +40,7 @@ from beaconnav.cli.argtypes import (
     with_budget,
 )
 from beaconnav.deployment import Deployment, check_beacons_on_map, load_deployment
+from beaconnav.engine import LOCAL_CLUSTER_MIN_TASKS
 from beaconnav.errors import BeaconnavError, Terminated
 from beaconnav.fileio import atomic_write, check_run_files
 from beaconnav.ingest.bag import DEFAULT_BEACON_PATTERN
@@ -70,6 +72,9 @@ from beaconnav.localize.settings import (
     render,
 )
 from beaconnav.protocol.constants import LINK_HOST_BAUD
+
+#: What runs a --recordings job without --scheduler / --workers (beaconnav.engine's rule).
+FOLDER_ENGINE_DEFAULT = f"in-process below {LOCAL_CLUSTER_MIN_TASKS} recordings, else one per CPU"
 
 
 def _pose(text: str) -> tuple[float, float, float]:
@@ -118,6 +123,16 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help="'lost': a filter spread sqrt(P_xx + P_yy) above this is no fix (default "
         "%(default)s m)",
     )
+    folder = parser.add_argument_group(
+        "a folder of recordings (localised in parallel on Dask; beaconnav.cli.localize_folder)"
+    )
+    folder.add_argument(
+        "--recordings",
+        metavar="DIR",
+        help="localise every DIR/NAME.bin (instead of one source) into --out-dir/NAME.poses.jsonl",
+    )
+    folder.add_argument("--out-dir", metavar="DIR", help="with --recordings: where the poses go")
+    add_engine_arguments(folder, FOLDER_ENGINE_DEFAULT)
     parser.set_defaults(func=with_budget(run))
 
 
@@ -283,6 +298,20 @@ def config_from_args(
     return build(settings_from_args(args), deployment.model.max_range_m)
 
 
+def checked_config(
+    args: argparse.Namespace, deployment: Deployment
+) -> tuple[LocalizerConfig, RunnerOptions]:
+    """The filter settings of the command line, refused when they cannot run."""
+    config, options = config_from_args(args, deployment)
+    check_size(config.n_particles, "the particle count", "max_particles")
+    if not config.ranges.sigma0_m > 0:
+        # A zero sigma makes every range likelihood 0 or infinite: numpy warnings, then nonsense.
+        raise BeaconnavError(
+            "ranges.sigma0_m (--range-sigma-m) must be > 0; the range noise cannot be zero"
+        )
+    return config, options
+
+
 class _FileSource:
     """Ranges from a file, dressed as a source for :func:`run` (context manager + summary)."""
 
@@ -393,6 +422,14 @@ def _check_files(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if getattr(args, "recordings", None) is not None and not args.print_config:
+        from beaconnav.cli.localize_folder import run_folder
+
+        return run_folder(args)
+    for option in ("out_dir", "scheduler", "workers"):
+        if getattr(args, option, None) is not None:
+            flag = "--" + option.replace("_", "-")
+            raise BeaconnavError(f"{flag} applies to --recordings DIR (a folder of recordings)")
     if args.print_config:
         settings = settings_from_args(args)
         if args.deployment is not None:
@@ -407,13 +444,7 @@ def run(args: argparse.Namespace) -> int:
     if getattr(args, "write_calibration", None) is not None and not args.calibrate:
         raise BeaconnavError("--write-calibration needs --calibrate")
     deployment = load_deployment(args.deployment)
-    config, options = config_from_args(args, deployment)
-    check_size(config.n_particles, "the particle count", "max_particles")
-    if not config.ranges.sigma0_m > 0:
-        # A zero sigma makes every range likelihood 0 or infinite: numpy warnings, then nonsense.
-        raise BeaconnavError(
-            "ranges.sigma0_m (--range-sigma-m) must be > 0; the range noise cannot be zero"
-        )
+    config, options = checked_config(args, deployment)
     area_settings = AreaFixSettings(
         mode=getattr(args, "area_fix", "off"),
         window_s=getattr(args, "area_window_s", AreaFixSettings.window_s),
@@ -546,9 +577,9 @@ def _report_calibration(
 
 
 def json_line(estimate: PoseEstimate) -> str:
-    import json
+    from beaconnav.localize.folder import pose_line
 
-    return json.dumps(estimate.to_json_dict(), separators=(",", ":")) + "\n"
+    return pose_line(estimate)
 
 
 def plot_run(path: Path, estimates: list[PoseEstimate], deployment: Deployment) -> None:

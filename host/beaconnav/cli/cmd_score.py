@@ -27,6 +27,7 @@ from beaconnav.cli.argtypes import (
     with_budget,
 )
 from beaconnav.deployment import load_deployment
+from beaconnav.engine import LOCAL_CLUSTER_MIN_TASKS
 from beaconnav.errors import BeaconnavError
 from beaconnav.fileio import atomic_write, check_run_files, write_text_atomic
 from beaconnav.localize.score import (
@@ -42,7 +43,7 @@ from beaconnav.localize.score import (
 )
 
 #: What runs a --runs job without --scheduler / --workers (beaconnav.engine's rule).
-ENGINE_DEFAULT = "in-process below 16 recordings, else one per CPU"
+ENGINE_DEFAULT = f"in-process below {LOCAL_CLUSTER_MIN_TASKS} recordings, else one per CPU"
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -19,6 +19,7 @@ from beaconnav.engine import EngineChoice, check_choice, run_tasks
 from beaconnav.errors import BeaconnavError
 from beaconnav.fileio import check_run_files, write_text_atomic
 from beaconnav.localize.filter import LocalizerConfig
+from beaconnav.localize.folder import recording_stem, recordings_in
 from beaconnav.montecarlo import (
     RecordingResult,
     RecordingTask,
@@ -26,17 +27,14 @@ from beaconnav.montecarlo import (
     summarise_recordings,
 )
 
-RECORDING_SUFFIX = ".bin"
 TRUTH_SUFFIXES = (".truth.jsonl", ".jsonl")
 
 
 def pairs(folder: Path) -> list[tuple[Path, Path]]:
     """(recording, truth) for every recording in ``folder``, sorted by name."""
-    if not folder.is_dir():
-        raise BeaconnavError(f"--runs {folder}: not a directory")
     found = []
-    for recording in sorted(folder.glob(f"*{RECORDING_SUFFIX}")):
-        stem = recording.name[: -len(RECORDING_SUFFIX)]
+    for recording in recordings_in(folder, "--runs"):
+        stem = recording_stem(recording)
         truths = [folder / f"{stem}{suffix}" for suffix in TRUTH_SUFFIXES]
         truth = next((t for t in truths if t.is_file()), None)
         if truth is None:
@@ -45,8 +43,6 @@ def pairs(folder: Path) -> list[tuple[Path, Path]]:
                 f"{truths[1].name})"
             )
         found.append((recording, truth))
-    if not found:
-        raise BeaconnavError(f"--runs {folder}: no recordings (*{RECORDING_SUFFIX}) in it")
     return found
 
 
