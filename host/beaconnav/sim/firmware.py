@@ -254,9 +254,11 @@ def run_firmware(
     tools.check()
     if config.clock_start_us != 0:
         raise BeaconnavError("--firmware: the board's clock starts at 0 (no --clock-start-us)")
+    # The world's run first: it checks the run's size against the budgets before the scene
+    # samples the route.
+    world_run = simulate(deployment, world, config)
     scene = firmware_scene(deployment, world, config)
     duration_s = scene_duration_s(scene)
-    world_run = simulate(deployment, world, config)
     with tempfile.TemporaryDirectory(prefix="beaconnav-fil-") as tmp:
         directory = Path(tmp)
         link = pty_link if pty_link is not None else directory / "robot.tty"

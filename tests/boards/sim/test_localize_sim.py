@@ -1,7 +1,7 @@
 """`beaconnav localize --port` on the simulated robot's pty tracks the robot as it drives.
 
 Four beacons in the corners of a 4 m x 3 m room, the robot's receiver driven once round a
-2 m x 1 m loop at 0.5 m/s by the scene, the real images ranging (ideal module and acoustics:
+1.2 m x 0.6 m loop at 0.5 m/s by the scene, the real images ranging (ideal module and acoustics:
 the error measured is the host's filter on the firmware's ranges, without odometry). localize
 reads the pty live, as it reads a board, and records what it got; its poses are compared with
 the simulator's --truth-out at the same robot clock.
@@ -35,16 +35,16 @@ beacons:
 """
 #: The robot stands at the first corner until DRIVE_FROM_S (so localize, started with the
 #: simulator, is reading before it moves), then drives the loop once at SPEED_MPS.
-LOOP_XY = [(1.0, 1.0), (3.0, 1.0), (3.0, 2.0), (1.0, 2.0), (1.0, 1.0)]
+LOOP_XY = [(1.4, 1.2), (2.6, 1.2), (2.6, 1.8), (1.4, 1.8), (1.4, 1.2)]
 SPEED_MPS = 0.5
-DRIVE_FROM_S = 2.5
-DURATION_S = DRIVE_FROM_S + 6.0 / SPEED_MPS + 0.5
+DRIVE_FROM_S = 1.0
+DURATION_S = DRIVE_FROM_S + 3.6 / SPEED_MPS + 0.5
 #: The error is judged while the robot drives, from this long after it set off: without
 #: odometry (the board sends none) the filter holds on to the pose it rested at until its
-#: injection of particles from the recent ranges takes over (measured: up to 0.53-0.66 m behind
+#: injection of particles from the recent ranges takes over (measured: up to 0.51 m behind
 #: in the first second, then tracking about 3 cm behind the robot at 0.5 m/s).
 LET_GO_S = 1.5
-MAX_ERROR_M = 0.15  # measured 0.058 to 0.108 (at a corner), RMS 0.035 to 0.036
+MAX_ERROR_M = 0.15  # measured 0.049, RMS 0.033
 RMS_ERROR_M = 0.05
 BEACONS = [
     {"id": 1, "x": 0.0, "y": 0.0, "theta_deg": 45.0},
