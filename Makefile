@@ -13,7 +13,7 @@ BUILD := build
 JOBS ?= 2
 
 .PHONY: all setup check-tools demo demo-sim test generate check-generated lint format format-check \
-        native-tests pytest firmware sim fuzz fuzz-short bench bench-placement bench-decompose bench-papers clean vectors
+        native-tests pytest firmware sim fuzz fuzz-short bench bench-placement bench-decompose bench-decompose-10k bench-papers clean vectors
 
 all: test
 
@@ -100,6 +100,13 @@ bench-placement: setup
 bench-decompose: setup
 	@mkdir -p bench/results
 	$(PY) -m bench.bench_decompose
+
+# The scaling table's 10k-candidate point (a 280 m wide generated warehouse), on its own
+# (tens of minutes): bench/results/decompose-10k.md, then the log-log plot of all points.
+bench-decompose-10k: setup
+	@mkdir -p bench/results
+	$(PY) -m bench.bench_decompose --parts scaling --widths 280 --out bench/results/decompose-10k.md
+	$(PY) -m bench.bench_decompose --replot bench/results/decompose.md,bench/results/decompose-10k.md
 
 bench-papers: setup
 	@mkdir -p bench/results/papers

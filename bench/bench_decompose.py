@@ -259,6 +259,19 @@ def plot(points: list[tuple[int, int, float]], path: Path) -> None:
     figure.savefig(path, dpi=100)
 
 
+def scaling_points(results: Path) -> list[tuple[int, int, float]]:
+    """(poses, beacons, total - bound seconds) of the scaling rows of a results file."""
+    points = []
+    in_scaling = False
+    for line in results.read_text(encoding="utf-8").splitlines():
+        if line.startswith("## "):
+            in_scaling = line.startswith("## Scaling")
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if in_scaling and len(cells) == 13 and cells[1].isdigit():
+            points.append((int(cells[1]), int(cells[4]), float(cells[10]) - float(cells[9])))
+    return points
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--parts", default="warehouse,speedup,scaling")
@@ -266,7 +279,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--time-limit", type=float, default=300.0)
     parser.add_argument("--widths", default="35,70,140")
     parser.add_argument("--out", default=str(RESULTS))
+    parser.add_argument(
+        "--replot",
+        metavar="FILES",
+        help="measure nothing: redraw decompose-scaling.png from the scaling rows of these "
+        "results files (comma-separated), e.g. decompose.md and a --widths 280 run's file",
+    )
     args = parser.parse_args(argv)
+    if args.replot is not None:
+        points = sorted(p for f in args.replot.split(",") for p in scaling_points(Path(f)))
+        plot(points, PLOT)
+        print(f"wrote {PLOT} ({len(points)} points)")
+        return
     parts = args.parts.split(",")
     started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     clock_s = time.perf_counter()
