@@ -301,6 +301,14 @@ can:
   # 8-byte frame is sent as consecutive parts (lowest offset first); each later part repeats
   # the `key` fields so a receiver can pair them. Default base id 0x180.
   default_base_id: 0x180
+  # Requests (CONFIG, CALIBRATION) from the host to the robot, as the serial link's own frames
+  # (COBS(payload || crc16_le) || 0x00, byte for byte) cut into consecutive CAN frames of up to
+  # 8 bytes on base_id + this offset. A request is applied whole or not at all, and CONFIG's
+  # 15 bytes with its 8-slot array fit no keyed parts: the frame's CRC-16 guards the whole
+  # request across CAN frames, so a lost or foreign frame costs the request, never splices it.
+  # The robot answers a request that came over CAN with ACK over CAN (below), one over serial
+  # over serial.
+  request_stream_offset: 12
   messages:
     RANGE:
       key: [seq]
@@ -325,3 +333,7 @@ can:
         - {offset: 8, fields: [uptime_ms, rx_crc_errors, rx_cobs_errors]}
         - {offset: 9, fields: [uptime_ms, rx_length_errors, rx_unknown_type]}
         - {offset: 10, fields: [uptime_ms, radio_tx_failures, range_timeouts]}
+    ACK:
+      key: []
+      parts:
+        - {offset: 11, fields: [token, result, field_index]}

@@ -67,4 +67,4 @@ radio:
       fields: {beacon_id: 9, seq: 17, burst_delay_us: 800, supply_mv: 3300, fw_version: 256}
 can:
   base_ids: [0x180, 0x7F0]
-  cases: [range_typical_2m_21C, range_negative_temperature, timeout_no_burst, odometry_forward_left_turn, status_healthy]
+  cases: [range_typical_2m_21C, range_negative_temperature, timeout_no_burst, odometry_forward_left_turn, status_healthy, ack_bad_value_field_2]

@@ -1,6 +1,7 @@
 // bn::CanBus on an MCP2515 module (robot_can image only: PlatformIO env robot_can pulls the
-// autowp-mcp2515 library; CI builds the serial-only image). The frame packing lives in the
-// portable, tested code (firmware/lib/protocol/bn_can.*, host_link); this only moves bytes.
+// autowp-mcp2515 library; CI compiles it against a declarations-only stub). The frame packing
+// and the request stream live in the portable, tested code (firmware/lib/protocol/bn_can.*,
+// host_link); this only moves frames.
 #ifndef CAN_MCP2515_H
 #define CAN_MCP2515_H
 
@@ -21,6 +22,9 @@ class Mcp2515Can final : public bn::CanBus {
   // controller does not answer.
   bool begin();
   bool send(uint16_t id, const uint8_t* data, uint8_t len) override;
+  // Polled from loop() through HostLink::poll(); the MCP2515's two receive buffers hold what
+  // arrives in between (a request is 3 frames, sent by a host that then waits for the ACK).
+  bool receive(uint16_t* id, uint8_t* data, uint8_t* len) override;
 
  private:
   MCP2515 mcp_;

@@ -42,12 +42,17 @@ bn::StoredConfig g_config;
 #if defined(BN_HOST_LINK_CAN) && BN_HOST_LINK_CAN
 bn_robot::Mcp2515Can g_can_controller(BN_PIN_MCP2515_CS);
 bn::CanBus* const g_can = &g_can_controller;
+// CONFIG / CALIBRATION over CAN (protocol/spec.yaml can.request_stream_offset), ACKed over CAN.
+bn::CanRequestStream g_can_requests;
+bn::CanRequestStream* const g_can_requests_ptr = &g_can_requests;
 #else
 bn::CanBus* const g_can = nullptr;
+bn::CanRequestStream* const g_can_requests_ptr = nullptr;
 #endif
 bool g_can_ok = false;
 
-bn::HostLink g_host(g_serial, g_can, BN_CAN_DEFAULT_BASE_ID, bn::HostLink::kAcceptsConfig);
+bn::HostLink g_host(g_serial, g_can, BN_CAN_DEFAULT_BASE_ID, bn::HostLink::kAcceptsConfig,
+                    g_can_requests_ptr);
 bn::RobotScheduler g_scheduler(g_timers, g_radio, g_timers, g_host, g_watchdog);
 #if !(defined(BN_HOST_LINK_CAN) && BN_HOST_LINK_CAN)
 bn_board::IdlePower g_power(g_timers);

@@ -12,8 +12,12 @@ bootloader listens for an upload first: a request sent in that time reaches the 
 the firmware. ``BoardLink.wait_until_booted`` waits for the robot's first STATUS frame, or for
 ``boot_wait_s`` on a beacon (which sends nothing on its own).
 
-The CAN host link carries only the robot's outputs (spec ``can`` section): requests go over
-serial.
+Over CAN (the robot_can image), :class:`CanBoardPort` is the port: a request goes out as its
+serial frame cut into CAN frames on the spec's request stream id, and what the robot sends as
+CAN parts (ACK, STATUS, RANGE, ...) is reassembled and handed to BoardLink as serial frames, so
+BoardLink and everything above it work unchanged. Opening a CAN bus resets nothing: the robot's
+next STATUS (once a second) shows it is there. Beacons have no CAN: BEACON_CONFIG goes over a
+beacon's serial port only.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from typing import Any, Protocol
 
 from beaconnav.errors import BeaconnavError
 from beaconnav.protocol import MESSAGES, EncodeError, Frame, StreamDecoder, encode_frame
+from beaconnav.protocol.can import CanDecoder, request_stream_frames
 
 #: The requests a board answers with an ACK, and the board that takes each.
 REQUEST_BOARD = {"CONFIG": "robot", "CALIBRATION": "robot", "BEACON_CONFIG": "beacon"}
@@ -53,6 +58,61 @@ class BytePort(Protocol):
     def write(self, data: bytes) -> int | None: ...
 
     def close(self) -> None: ...
+
+
+class CanBoardPort:
+    """A BytePort over a python-can bus (``can.BusABC``: socketcan, slcan, pcan, ``virtual``
+    in tests). Writes are whole serial frames (BoardLink writes one request at a time); reads
+    return the robot's CAN messages re-framed as serial bytes."""
+
+    def __init__(self, bus: Any, base_id: int | None = None) -> None:
+        self._bus = bus
+        self._decoder = CanDecoder() if base_id is None else CanDecoder(base_id=base_id)
+        self.base_id = int(self._decoder.base_id)
+        self._buffer = bytearray()
+        self.timeout: float | None = None
+
+    @property
+    def in_waiting(self) -> int:
+        self._drain(0.0)
+        return len(self._buffer)
+
+    def read(self, size: int = 1) -> bytes:
+        if not self._buffer:
+            self._drain(self.timeout)
+        out = bytes(self._buffer[:size])
+        del self._buffer[:size]
+        return out
+
+    def write(self, data: bytes) -> int:
+        import can
+
+        for arbitration_id, chunk in request_stream_frames(bytes(data), self.base_id):
+            message = can.Message(arbitration_id=arbitration_id, data=chunk, is_extended_id=False)
+            try:
+                self._bus.send(message, timeout=PORT_LOST_S)
+            except can.CanError as error:
+                raise BeaconnavError(f"CAN send failed: {error}") from None
+        return len(data)
+
+    def close(self) -> None:
+        self._bus.shutdown()
+
+    def _drain(self, timeout_s: float | None) -> None:
+        import can
+
+        try:
+            message = self._bus.recv(timeout_s)
+            while message is not None:
+                if not (
+                    message.is_extended_id or message.is_remote_frame or message.is_error_frame
+                ):
+                    frame = self._decoder.feed(message.arbitration_id, bytes(message.data))
+                    if frame is not None:
+                        self._buffer += encode_frame(frame.type, frame.fields)
+                message = self._bus.recv(0.0)
+        except can.CanError as error:
+            raise OSError(f"CAN receive failed: {error}") from None
 
 
 @dataclass(frozen=True)

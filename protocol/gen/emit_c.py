@@ -221,9 +221,18 @@ def _can_header(spec: Spec) -> str:
     out.append("  uint8_t data[8];")
     out.append("} bn_can_frame_t;")
     out.append("")
-    span = max(p.offset for m in spec.can.values() for p in m.parts) + 1
+    span = (
+        max(
+            [p.offset for m in spec.can.values() for p in m.parts]
+            + [spec.can_request_stream_offset]
+        )
+        + 1
+    )
     out.append(f"// Identifiers used: base_id .. base_id + {span - 1}.")
     out.append(f"#define BN_CAN_ID_SPAN {span}")
+    out.append("// Host-to-robot requests: the serial link's frames (COBS, CRC-16, 0x00) cut into")
+    out.append("// consecutive CAN frames of up to 8 bytes on base_id + this offset.")
+    out.append(f"#define BN_CAN_REQUEST_STREAM_OFFSET {spec.can_request_stream_offset}")
     out.append("")
     out.append(
         "// Packs one message into its CAN parts (send them in order); returns the number of"

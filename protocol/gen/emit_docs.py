@@ -220,6 +220,11 @@ def emit_docs(spec: Spec) -> str:
         "parts in offset order; every later part repeats the key fields so a receiver can pair",
         "them. Byte order and field encodings are as on the serial link.",
         "",
+        "Requests to the robot (CONFIG, CALIBRATION) go the other way as the serial link's own",
+        "frames (COBS, CRC-16, 0x00 delimiter, byte for byte) cut into consecutive CAN frames of",
+        f"up to 8 bytes on `base_id + {spec.can_request_stream_offset}`: the CRC guards the whole request across",
+        "frames. The robot answers a request that came over CAN with ACK over CAN.",
+        "",
         "| message | offset | bytes | fields |",
         "| --- | --- | --- | --- |",
     ]

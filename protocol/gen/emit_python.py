@@ -28,6 +28,7 @@ def emit_python(spec: Spec) -> str:
     out.append(f"HOST_LINK_MAX_PAYLOAD = {spec.max_payload['host_link']}")
     out.append(f"RADIO_MAX_PAYLOAD = {spec.max_payload['radio']}")
     out.append(f"CAN_DEFAULT_BASE_ID = 0x{spec.can_default_base_id:03X}")
+    out.append(f"CAN_REQUEST_STREAM_OFFSET = {spec.can_request_stream_offset}")
     out.append("")
     out.append("MESSAGES: dict[str, MessageDef] = {")
     for message in spec.messages.values():

@@ -140,6 +140,7 @@ class Spec:
     max_payload: dict[str, int]
     can_default_base_id: int
     can: dict[str, CanMapping]
+    can_request_stream_offset: int
     constants: list[Constant]
     derived: list[Constant]
     bitfields: dict[str, dict[str, int]]
@@ -252,6 +253,9 @@ def load_spec(path: Path = SPEC_PATH) -> Spec:
         if missing:
             raise SpecError(f"can: {name} does not carry {sorted(missing)}")
         can[name] = CanMapping(name, key, parts)
+    request_stream_offset = int(can_raw["request_stream_offset"])
+    if request_stream_offset in offsets:
+        raise SpecError(f"can: request_stream_offset {request_stream_offset} is a message's offset")
 
     constants = _constants(raw.get("constants"))
     hl = raw["host_link"]
@@ -261,6 +265,7 @@ def load_spec(path: Path = SPEC_PATH) -> Spec:
         max_payload=max_payload,
         can_default_base_id=int(can_raw["default_base_id"]),
         can=can,
+        can_request_stream_offset=request_stream_offset,
         constants=constants,
         derived=[],
         bitfields={k: dict(v) for k, v in hl.get("bitfields", {}).items()},
@@ -315,6 +320,7 @@ def fingerprint(spec: Spec) -> int:
             [c.message, list(c.key), [[p.offset, list(p.fields)] for p in c.parts]]
             for c in spec.can.values()
         ],
+        "can_request_stream_offset": spec.can_request_stream_offset,
     }
     digest = hashlib.sha256(json.dumps(canonical, separators=(",", ":")).encode()).digest()
     return int.from_bytes(digest[:4], "big")

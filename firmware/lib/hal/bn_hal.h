@@ -121,11 +121,14 @@ class SupplyMonitor {
   ~SupplyMonitor() = default;
 };
 
-// Classic CAN (MCP2515 on the robot board): one frame, 11-bit id, 0..8 data bytes. Returns false
-// if the controller had no free transmit buffer (the frame is dropped and counted by the caller).
+// Classic CAN (MCP2515 on the robot board): one frame, 11-bit id, 0..8 data bytes. send()
+// returns false if the controller had no free transmit buffer (the frame is dropped and counted
+// by the caller). receive() takes the oldest received standard data frame (data: room for 8
+// bytes); false when none waits. Extended, remote and error frames are not handed out.
 class CanBus {
  public:
   virtual bool send(uint16_t id, const uint8_t* data, uint8_t len) = 0;
+  virtual bool receive(uint16_t* id, uint8_t* data, uint8_t* len) = 0;
 
  protected:
   ~CanBus() = default;

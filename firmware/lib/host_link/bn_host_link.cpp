@@ -14,6 +14,11 @@ void bump(uint16_t* counter) {
 
 const uint8_t kAllBeacons = 255;
 
+uint16_t saturated_sum(uint32_t a, uint32_t b) {
+  const uint32_t sum = a + b;
+  return sum > 0xFFFFu ? static_cast<uint16_t>(0xFFFFu) : static_cast<uint16_t>(sum);
+}
+
 }  // namespace
 
 uint8_t validate_config(const bn_config_t& config, uint8_t* field_index) {
@@ -81,18 +86,25 @@ uint8_t validate_calibration(const bn_calibration_t& calibration, uint8_t* field
   return *field_index == kAckNoField ? BN_ACK_RESULT_OK : BN_ACK_RESULT_BAD_VALUE;
 }
 
-HostLink::HostLink(ByteLink& serial, CanBus* can, uint16_t can_base_id, uint8_t accepts)
+HostLink::HostLink(ByteLink& serial, CanBus* can, uint16_t can_base_id, uint8_t accepts,
+                   CanRequestStream* can_requests)
     : serial_(serial),
       can_(can),
       can_base_id_(can_base_id),
       accepts_(accepts),
       decoder_(),
+      can_requests_(can != 0 ? can_requests : 0),
+      origin_(kFromSerial),
       config_(),
       beacon_config_(),
       requested_(),
       waiting_(kNoEvent),
       counters_() {
   bn_stream_init(&decoder_);
+  if (can_requests_ != 0) {
+    bn_stream_init(&can_requests_->decoder);
+    can_requests_->len = can_requests_->pos = 0;
+  }
   // What a board runs with before any CONFIG: the default schedule, no override.
   config_.action = kConfigActionApply;
   config_.temperature_override_cC = kNoTemperatureOverride;
@@ -105,14 +117,40 @@ HostLink::Event HostLink::poll() {
   waiting_ = kNoEvent;  // an unanswered request is dropped (see requested_config())
   for (;;) {
     const int byte = serial_.read_byte();
-    if (byte < 0) return kNoEvent;
-    if (!bn_stream_feed(&decoder_, static_cast<uint8_t>(byte))) {
-      if (decoder_.length_error) answer_bad_length(decoder_.payload, decoder_.payload_len);
-      continue;
-    }
-    const Event event = handle_payload(decoder_.payload, decoder_.payload_len);
+    if (byte < 0) break;
+    const Event event = feed(&decoder_, static_cast<uint8_t>(byte), kFromSerial);
     if (event != kNoEvent) return event;
   }
+  if (can_requests_ == 0) return kNoEvent;
+  for (;;) {
+    const int byte = read_can_byte();
+    if (byte < 0) return kNoEvent;
+    const Event event = feed(&can_requests_->decoder, static_cast<uint8_t>(byte), kFromCan);
+    if (event != kNoEvent) return event;
+  }
+}
+
+HostLink::Event HostLink::feed(bn_stream_decoder_t* decoder, uint8_t byte, Origin origin) {
+  origin_ = origin;
+  if (!bn_stream_feed(decoder, byte)) {
+    if (decoder->length_error) answer_bad_length(decoder->payload, decoder->payload_len);
+    return kNoEvent;
+  }
+  return handle_payload(decoder->payload, decoder->payload_len);
+}
+
+int HostLink::read_can_byte() {
+  CanRequestStream& in = *can_requests_;
+  while (in.pos >= in.len) {
+    uint16_t id = 0;
+    uint8_t len = 0;
+    in.pos = in.len = 0;
+    if (!can_->receive(&id, in.frame, &len)) return -1;
+    // Only the request stream; anything else on the bus (another node's traffic) is not ours.
+    if (id != static_cast<uint16_t>(can_base_id_ + BN_CAN_REQUEST_STREAM_OFFSET)) continue;
+    in.len = len > sizeof in.frame ? static_cast<uint8_t>(sizeof in.frame) : len;
+  }
+  return in.frame[in.pos++];
 }
 
 void HostLink::answer_bad_length(const uint8_t* payload, size_t len) {
@@ -126,7 +164,7 @@ void HostLink::answer_bad_length(const uint8_t* payload, size_t len) {
   if (!is_config && !is_beacon_config) return;
   const uint16_t token = len >= 3 ? bn_get_u16(payload + 1) : 0;
   bump(&counters_.rejected_requests);
-  send_ack(token, BN_ACK_RESULT_BAD_LENGTH, kAckNoField);
+  send_ack_to(origin_, token, BN_ACK_RESULT_BAD_LENGTH, kAckNoField);
 }
 
 HostLink::Event HostLink::handle_payload(const uint8_t* payload, size_t len) {
@@ -136,17 +174,17 @@ HostLink::Event HostLink::handle_payload(const uint8_t* payload, size_t len) {
     if (!bn_config_unpack(payload, len, &config)) return kNoEvent;  // decoder checked length
     if ((accepts_ & kAcceptsConfig) == 0) {
       bump(&counters_.rejected_requests);
-      send_ack(config.token, BN_ACK_RESULT_UNSUPPORTED, kAckNoField);
+      send_ack_to(origin_, config.token, BN_ACK_RESULT_UNSUPPORTED, kAckNoField);
       return kNoEvent;
     }
     const uint8_t result = validate_config(config, &field_index);
     if (result != BN_ACK_RESULT_OK) {
       bump(&counters_.rejected_requests);
-      send_ack(config.token, result, field_index);
+      send_ack_to(origin_, config.token, result, field_index);
       return kNoEvent;
     }
     if (config.action == kConfigActionStop || config.action == kConfigActionSendStatus) {
-      send_ack(config.token, BN_ACK_RESULT_OK, kAckNoField);
+      send_ack_to(origin_, config.token, BN_ACK_RESULT_OK, kAckNoField);
       return config.action == kConfigActionStop ? kStop : kStatusRequest;
     }
     requested_.config = config;
@@ -158,13 +196,13 @@ HostLink::Event HostLink::handle_payload(const uint8_t* payload, size_t len) {
     if (!bn_beacon_config_unpack(payload, len, &config)) return kNoEvent;
     if ((accepts_ & kAcceptsBeaconConfig) == 0) {
       bump(&counters_.rejected_requests);
-      send_ack(config.token, BN_ACK_RESULT_UNSUPPORTED, kAckNoField);
+      send_ack_to(origin_, config.token, BN_ACK_RESULT_UNSUPPORTED, kAckNoField);
       return kNoEvent;
     }
     const uint8_t result = validate_beacon_config(config, &field_index);
     if (result != BN_ACK_RESULT_OK) {
       bump(&counters_.rejected_requests);
-      send_ack(config.token, result, field_index);
+      send_ack_to(origin_, config.token, result, field_index);
       return kNoEvent;
     }
     requested_.beacon_config = config;
@@ -176,13 +214,13 @@ HostLink::Event HostLink::handle_payload(const uint8_t* payload, size_t len) {
     if (!bn_calibration_unpack(payload, len, &calibration)) return kNoEvent;
     if ((accepts_ & kAcceptsConfig) == 0) {
       bump(&counters_.rejected_requests);
-      send_ack(calibration.token, BN_ACK_RESULT_UNSUPPORTED, kAckNoField);
+      send_ack_to(origin_, calibration.token, BN_ACK_RESULT_UNSUPPORTED, kAckNoField);
       return kNoEvent;
     }
     const uint8_t result = validate_calibration(calibration, &field_index);
     if (result != BN_ACK_RESULT_OK) {
       bump(&counters_.rejected_requests);
-      send_ack(calibration.token, result, field_index);
+      send_ack_to(origin_, calibration.token, result, field_index);
       return kNoEvent;
     }
     requested_.calibration = calibration;
@@ -207,7 +245,7 @@ bool HostLink::ack_request(uint8_t result, uint8_t field_index) {
   } else if (answered == kBeaconConfig) {
     beacon_config_ = requested_.beacon_config;
   }
-  return send_ack(token, result, field_index);
+  return send_ack_to(origin_, token, result, field_index);
 }
 
 bool HostLink::write_payload(const uint8_t* payload, size_t len) {
@@ -279,14 +317,16 @@ bool HostLink::send_odometry(const bn_odometry_t& odometry) {
 
 bool HostLink::send_status(bn_status_t status) {
   status.protocol_fingerprint = BN_PROTOCOL_FINGERPRINT;
-  status.rx_crc_errors = decoder_.counters.crc;
-  status.rx_cobs_errors = decoder_.counters.cobs;
+  // Both request links' decoders (serial and CAN) count together.
+  const bn_stream_counters_t& serial = decoder_.counters;
+  bn_stream_counters_t none = {};
+  const bn_stream_counters_t& can = can_requests_ != 0 ? can_requests_->decoder.counters : none;
+  status.rx_crc_errors = saturated_sum(serial.crc, can.crc);
+  status.rx_cobs_errors = saturated_sum(serial.cobs, can.cobs);
   // Frames too short for type + CRC are length errors too, seen from the host.
-  const uint32_t length_errors =
-      static_cast<uint32_t>(decoder_.counters.length) + decoder_.counters.short_frames;
-  status.rx_length_errors = length_errors > 0xFFFFu ? static_cast<uint16_t>(0xFFFFu)
-                                                    : static_cast<uint16_t>(length_errors);
-  status.rx_unknown_type = decoder_.counters.unknown_type;
+  status.rx_length_errors = saturated_sum(saturated_sum(serial.length, serial.short_frames),
+                                          saturated_sum(can.length, can.short_frames));
+  status.rx_unknown_type = saturated_sum(serial.unknown_type, can.unknown_type);
   if (can_ != 0) status.flags = static_cast<uint8_t>(status.flags | BN_STATUS_FLAGS_CAN_ENABLED);
   uint8_t payload[BN_STATUS_PAYLOAD_LEN];
   bool ok = write_payload(payload, bn_status_pack(&status, payload, sizeof payload));
@@ -331,10 +371,18 @@ bool HostLink::send_log_numbers(uint8_t level, const FlashText* text, const uint
 }
 
 bool HostLink::send_ack(uint16_t token, uint8_t result, uint8_t field_index) {
+  return send_ack_to(kFromSerial, token, result, field_index);
+}
+
+bool HostLink::send_ack_to(Origin origin, uint16_t token, uint8_t result, uint8_t field_index) {
   bn_ack_t ack;
   ack.token = token;
   ack.result = result;
   ack.field_index = field_index;
+  if (origin == kFromCan && can_ != 0) {
+    bn_can_frame_t frames[BN_CAN_ACK_PARTS];
+    return write_can(frames, bn_can_pack_ack(&ack, can_base_id_, frames, BN_CAN_ACK_PARTS));
+  }
   uint8_t payload[BN_ACK_PAYLOAD_LEN];
   return write_payload(payload, bn_ack_pack(&ack, payload, sizeof payload));
 }

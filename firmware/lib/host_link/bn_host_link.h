@@ -1,6 +1,9 @@
 // The board's link to the host computer: protocol frames out over the serial ByteLink (and, on
 // a robot with the MCP2515, RANGE / RANGE_TIMEOUT / ODOMETRY / STATUS also over CAN), and
-// CONFIG / CALIBRATION / BEACON_CONFIG in through the protocol library's stream decoder.
+// CONFIG / CALIBRATION / BEACON_CONFIG in through the protocol library's stream decoder. With a
+// CanBus, requests also come in over CAN: the serial link's frames, byte for byte, in CAN frames
+// on base_id + BN_CAN_REQUEST_STREAM_OFFSET (protocol/spec.yaml `can`), through a decoder of
+// their own. Every ACK goes back over the link its request came in on (ACK's CAN part for CAN).
 //
 // Incoming requests are validated here, whole: a request with any out-of-range field is answered
 // with ACK{result = BAD_VALUE, field_index = that field's index in the spec} and is not handed
@@ -65,6 +68,15 @@ struct HostLinkCounters {
   uint16_t ignored_frames;     // valid frames of a type a board does not take (e.g. RANGE)
 };
 
+// The state of the CAN request stream (a stream decoder and the CAN frame being read), kept
+// outside HostLink so a board without CAN (the beacon: 2 KB of RAM) does not carry it.
+struct CanRequestStream {
+  bn_stream_decoder_t decoder;
+  uint8_t frame[8];
+  uint8_t len;
+  uint8_t pos;
+};
+
 class HostLink : public RangeSink {
  public:
   enum Event : uint8_t {
@@ -83,11 +95,16 @@ class HostLink : public RangeSink {
   };
 
   // can may be null (serial only). can_base_id: 11-bit base id (BN_CAN_DEFAULT_BASE_ID).
-  HostLink(ByteLink& serial, CanBus* can, uint16_t can_base_id, uint8_t accepts = kAcceptsConfig);
+  // can_requests: where requests over CAN are decoded; null = CAN carries outputs only.
+  HostLink(ByteLink& serial, CanBus* can, uint16_t can_base_id, uint8_t accepts = kAcceptsConfig,
+           CanRequestStream* can_requests = nullptr);
 
   // Reads every waiting byte, and returns at the first complete request (call again until
   // kNoEvent). Every ACK except the answer to kConfig / kBeaconConfig is sent from here.
   Event poll();
+  // Where the request poll() just returned came from (its ACK goes back there).
+  enum Origin : uint8_t { kFromSerial = 0, kFromCan = 1 };
+  Origin request_origin() const { return origin_; }
   // The request poll() just returned kConfig / kBeaconConfig for. Answer it with ack_request()
   // before the next poll(): a request still unanswered then is dropped without an ACK (the host
   // times out), never answered with a guess.
@@ -129,14 +146,21 @@ class HostLink : public RangeSink {
  private:
   bool write_payload(const uint8_t* payload, size_t len);
   bool write_can(const bn_can_frame_t* frames, size_t count);
+  // The next request byte from CAN (the rest of the last frame, then the next frame on the
+  // request id); -1 when none waits.
+  int read_can_byte();
+  Event feed(bn_stream_decoder_t* decoder, uint8_t byte, Origin origin);
   Event handle_payload(const uint8_t* payload, size_t len);
   void answer_bad_length(const uint8_t* payload, size_t len);
+  bool send_ack_to(Origin origin, uint16_t token, uint8_t result, uint8_t field_index);
 
   ByteLink& serial_;
   CanBus* can_;
   uint16_t can_base_id_;
   uint8_t accepts_;
   bn_stream_decoder_t decoder_;
+  CanRequestStream* can_requests_;
+  Origin origin_;  // of the request being handled (and of the one waiting for its ACK)
   bn_config_t config_;
   bn_beacon_config_t beacon_config_;
   // Only one request waits for its answer at a time: share the bytes (RAM is tight on the 328P).

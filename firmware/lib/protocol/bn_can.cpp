@@ -130,3 +130,21 @@ size_t bn_can_pack_status(const bn_status_t* msg, uint16_t base_id, bn_can_frame
   }
   return 5;
 }
+
+size_t bn_can_pack_ack(const bn_ack_t* msg, uint16_t base_id, bn_can_frame_t* out, size_t cap) {
+  if (cap < 1) return 0;
+  {
+    bn_can_frame_t* frame = &out[0];
+    uint8_t* p = frame->data;
+    frame->id = (uint16_t)(base_id + 11);
+    bn_put_u16(p + 0, msg->token);
+    p[2] = (uint8_t)(msg->result);
+    p[3] = (uint8_t)(msg->field_index);
+    frame->len = 4;
+    p[4] = 0;
+    p[5] = 0;
+    p[6] = 0;
+    p[7] = 0;
+  }
+  return 1;
+}

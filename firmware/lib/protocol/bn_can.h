@@ -16,8 +16,11 @@ typedef struct {
   uint8_t data[8];
 } bn_can_frame_t;
 
-// Identifiers used: base_id .. base_id + 10.
-#define BN_CAN_ID_SPAN 11
+// Identifiers used: base_id .. base_id + 12.
+#define BN_CAN_ID_SPAN 13
+// Host-to-robot requests: the serial link's frames (COBS, CRC-16, 0x00) cut into
+// consecutive CAN frames of up to 8 bytes on base_id + this offset.
+#define BN_CAN_REQUEST_STREAM_OFFSET 12
 
 // Packs one message into its CAN parts (send them in order); returns the number of
 // frames written, 0 if cap is too small.
@@ -32,5 +35,7 @@ size_t bn_can_pack_odometry(const bn_odometry_t* msg, uint16_t base_id, bn_can_f
 #define BN_CAN_STATUS_PARTS 5
 size_t bn_can_pack_status(const bn_status_t* msg, uint16_t base_id, bn_can_frame_t* out,
                           size_t cap);
+#define BN_CAN_ACK_PARTS 1
+size_t bn_can_pack_ack(const bn_ack_t* msg, uint16_t base_id, bn_can_frame_t* out, size_t cap);
 
 #endif  // BN_CAN_H

@@ -9,7 +9,7 @@
 
 #include "bn_constants.h"  // timing and physics (BN_TIMING_*, BN_SOUND_*, ...)
 
-#define BN_PROTOCOL_FINGERPRINT 0x22D5D768UL
+#define BN_PROTOCOL_FINGERPRINT 0x149DEE43UL
 #define BN_PROTOCOL_VERSION 1
 #define BN_HOST_LINK_MAX_PAYLOAD 64
 #define BN_RADIO_MAX_PAYLOAD 32

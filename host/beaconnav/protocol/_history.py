@@ -33,4 +33,10 @@ PAST_FINGERPRINTS: dict[int, PastFingerprint] = {
         first_commit="558547a",
         unreadable_because=None,
     ),
+    0x149DEE43: PastFingerprint(
+        fingerprint=0x149DEE43,
+        protocol_version=1,
+        first_commit=None,
+        unreadable_because=None,
+    ),
 }

@@ -9,11 +9,12 @@ import enum
 
 from beaconnav.protocol.defs import CanDef, CanPartDef, FieldDef, MessageDef
 
-FINGERPRINT = 0x22D5D768
+FINGERPRINT = 0x149DEE43
 PROTOCOL_VERSION = 1
 HOST_LINK_MAX_PAYLOAD = 64
 RADIO_MAX_PAYLOAD = 32
 CAN_DEFAULT_BASE_ID = 0x180
+CAN_REQUEST_STREAM_OFFSET = 12
 
 MESSAGES: dict[str, MessageDef] = {
     'PING': MessageDef(
@@ -181,6 +182,7 @@ CAN: dict[str, CanDef] = {
     'RANGE_TIMEOUT': CanDef('RANGE_TIMEOUT', (), (CanPartDef(3, ('t_us', 'beacon_id', 'seq', 'reason')),)),
     'ODOMETRY': CanDef('ODOMETRY', ('t_us',), (CanPartDef(4, ('t_us', 'dx_mm', 'dy_mm')), CanPartDef(5, ('t_us', 'dtheta_mrad')),)),
     'STATUS': CanDef('STATUS', ('uptime_ms',), (CanPartDef(6, ('uptime_ms', 'fw_version', 'reset_cause', 'flags')), CanPartDef(7, ('uptime_ms', 'protocol_fingerprint')), CanPartDef(8, ('uptime_ms', 'rx_crc_errors', 'rx_cobs_errors')), CanPartDef(9, ('uptime_ms', 'rx_length_errors', 'rx_unknown_type')), CanPartDef(10, ('uptime_ms', 'radio_tx_failures', 'range_timeouts')),)),
+    'ACK': CanDef('ACK', (), (CanPartDef(11, ('token', 'result', 'field_index')),)),
 }
 
 

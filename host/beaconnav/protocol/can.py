@@ -3,6 +3,11 @@
 A message is sent as one or more parts, ``id = base_id + offset`` (offsets from the spec), in
 offset order. Later parts repeat the message's key fields so a receiver can pair them; the
 :class:`CanDecoder` reassembles a message when its last part arrives.
+
+Requests to the robot (CONFIG, CALIBRATION) are not split into parts: they travel as the serial
+link's own frames, cut into CAN frames of up to 8 bytes on ``base_id +
+CAN_REQUEST_STREAM_OFFSET`` (:func:`request_stream_frames`, :func:`encode_can_request`); the
+frame's CRC-16 guards the whole request. The robot answers with ACK's CAN part.
 """
 
 from __future__ import annotations
@@ -14,7 +19,14 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from beaconnav.protocol import _spec
-from beaconnav.protocol.codec import LAYOUTS, EncodeError, Frame, _from_wire_int, _to_wire_int
+from beaconnav.protocol.codec import (
+    LAYOUTS,
+    EncodeError,
+    Frame,
+    _from_wire_int,
+    _to_wire_int,
+    encode_frame,
+)
 from beaconnav.protocol.defs import SCALAR_TYPES, CanDef, FieldDef
 
 MAX_STANDARD_ID = 0x7FF
@@ -42,7 +54,10 @@ def _parts(mapping: CanDef) -> list[_Part]:
 
 _PARTS: dict[str, list[_Part]] = {name: _parts(m) for name, m in _spec.CAN.items()}
 _BY_OFFSET: dict[int, _Part] = {p.offset: p for parts in _PARTS.values() for p in parts}
-ID_SPAN = max(_BY_OFFSET) + 1
+REQUEST_STREAM_OFFSET = _spec.CAN_REQUEST_STREAM_OFFSET
+ID_SPAN = max(*_BY_OFFSET, REQUEST_STREAM_OFFSET) + 1
+#: Data bytes of one classic CAN frame.
+CAN_MAX_DATA = 8
 
 
 def _check_base(base_id: int) -> None:
@@ -66,6 +81,25 @@ def encode_can(
         flat = [_to_wire_int(type_name, f, fields[f.name]) for f in part.fields]
         out.append((base_id + part.offset, part.struct.pack(*flat)))
     return out
+
+
+def request_stream_frames(
+    wire: bytes, base_id: int = _spec.CAN_DEFAULT_BASE_ID
+) -> list[tuple[int, bytes]]:
+    """Serial-link wire bytes (whole frames) as CAN frames on the request stream id, in order."""
+    _check_base(base_id)
+    can_id = base_id + REQUEST_STREAM_OFFSET
+    return [(can_id, wire[i : i + CAN_MAX_DATA]) for i in range(0, len(wire), CAN_MAX_DATA)]
+
+
+def encode_can_request(
+    type_name: str, fields: Mapping[str, Any], base_id: int = _spec.CAN_DEFAULT_BASE_ID
+) -> list[tuple[int, bytes]]:
+    """A host-to-robot request (CONFIG, CALIBRATION) as the CAN frames the robot reads."""
+    layout = LAYOUTS.get(type_name)
+    if layout is None or layout.message.direction != "host_to_robot":
+        raise EncodeError(f"{type_name} is not a request the robot takes over CAN")
+    return request_stream_frames(encode_frame(type_name, fields), base_id)
 
 
 @dataclass

@@ -255,7 +255,17 @@ class FakeCanBus : public CanBus {
     frames.push_back(CanFrame{id, std::vector<uint8_t>(data, data + len)});
     return true;
   }
+  bool receive(uint16_t* id, uint8_t* data, uint8_t* len) override {
+    if (incoming.empty()) return false;
+    const CanFrame frame = incoming.front();
+    incoming.pop_front();
+    *id = frame.id;
+    *len = static_cast<uint8_t>(frame.data.size());
+    for (size_t i = 0; i < frame.data.size(); ++i) data[i] = frame.data[i];
+    return true;
+  }
   std::vector<CanFrame> frames;
+  std::deque<CanFrame> incoming;  // what the test puts on the bus for the board
   bool refuse = false;
 };
 

@@ -573,6 +573,177 @@ TEST_F(CanHostLinkTest, RefusedCanFramesAreCounted) {
   EXPECT_EQ(link.counters().can_tx_failures, BN_CAN_RANGE_PARTS);
 }
 
+TEST_F(CanHostLinkTest, WithoutARequestStreamCanRequestsAreNotRead) {
+  can.incoming.push_back(test::CanFrame{0x240 + BN_CAN_REQUEST_STREAM_OFFSET, {0x00}});
+  EXPECT_EQ(link.poll(), HostLink::kNoEvent);
+  EXPECT_EQ(can.incoming.size(), 1u);  // left on the bus for nobody
+}
+
+// Requests over CAN: the serial link's frames cut into CAN frames on the request stream id.
+class CanRequestTest : public ::testing::Test {
+ protected:
+  static constexpr uint16_t kBase = 0x240;
+  static constexpr uint16_t kRequestId = kBase + BN_CAN_REQUEST_STREAM_OFFSET;
+  CanRequestTest() : link(serial, &can, kBase, HostLink::kAcceptsConfig, &stream) {}
+
+  // The wire bytes in CAN frames of `chunk` bytes (8 = as the host sends them).
+  void put_on_bus(const std::vector<uint8_t>& wire, size_t chunk = 8, uint16_t id = kRequestId) {
+    for (size_t at = 0; at < wire.size(); at += chunk) {
+      const size_t n = wire.size() - at < chunk ? wire.size() - at : chunk;
+      can.incoming.push_back(
+          test::CanFrame{id, std::vector<uint8_t>(wire.begin() + at, wire.begin() + at + n)});
+    }
+  }
+
+  // The ACKs the link sent over CAN (ACK's one part, base + its offset).
+  std::vector<bn_ack_t> can_acks() const {
+    std::vector<bn_ack_t> acks;
+    bn_ack_t probe{};
+    bn_can_frame_t part[BN_CAN_ACK_PARTS];
+    bn_can_pack_ack(&probe, kBase, part, BN_CAN_ACK_PARTS);
+    for (const auto& frame : can.frames) {
+      if (frame.id != part[0].id) continue;
+      EXPECT_EQ(frame.data.size(), 4u);
+      if (frame.data.size() != 4u) continue;
+      bn_ack_t ack{};
+      ack.token = static_cast<uint16_t>(frame.data[0] | frame.data[1] << 8);
+      ack.result = frame.data[2];
+      ack.field_index = frame.data[3];
+      acks.push_back(ack);
+    }
+    return acks;
+  }
+
+  test::FakeByteLink serial;
+  test::FakeCanBus can;
+  CanRequestStream stream;
+  HostLink link;
+};
+
+TEST_F(CanRequestTest, AConfigOverCanIsHandedOnAndAckedOverCanOnly) {
+  put_on_bus(config_frame(valid_config()));
+  ASSERT_EQ(link.poll(), HostLink::kConfig);
+  EXPECT_EQ(link.request_origin(), HostLink::kFromCan);
+  EXPECT_EQ(link.requested_config().slot_us, 35000);
+  EXPECT_EQ(link.requested_config().beacon_ids[1], 4);
+  EXPECT_TRUE(can_acks().empty());  // not before the board has applied it
+  ASSERT_TRUE(link.ack_request(BN_ACK_RESULT_OK));
+  const auto acks = can_acks();
+  ASSERT_EQ(acks.size(), 1u);
+  EXPECT_EQ(acks[0].token, 0x1234);
+  EXPECT_EQ(acks[0].result, BN_ACK_RESULT_OK);
+  EXPECT_EQ(acks[0].field_index, kAckNoField);
+  EXPECT_TRUE(serial.written.empty());
+  EXPECT_EQ(link.config().slot_us, 35000);
+}
+
+TEST_F(CanRequestTest, TheAckIsTheSpecsCanPartOfAck) {
+  put_on_bus(config_frame(valid_config()));
+  ASSERT_EQ(link.poll(), HostLink::kConfig);
+  link.ack_request(BN_ACK_RESULT_OK);
+  bn_ack_t ack{0x1234, BN_ACK_RESULT_OK, kAckNoField};
+  bn_can_frame_t expected[BN_CAN_ACK_PARTS];
+  ASSERT_EQ(bn_can_pack_ack(&ack, kBase, expected, BN_CAN_ACK_PARTS), 1u);
+  ASSERT_EQ(can.frames.size(), 1u);
+  EXPECT_EQ(can.frames[0].id, expected[0].id);
+  EXPECT_EQ(can.frames[0].data,
+            std::vector<uint8_t>(expected[0].data, expected[0].data + expected[0].len));
+}
+
+TEST_F(CanRequestTest, ACalibrationOverCanWithABadFieldIsRefusedOverCanNamingIt) {
+  bn_calibration_t calibration = valid_calibration();
+  calibration.bandgap_mV = 2000;
+  put_on_bus(calibration_frame(calibration));
+  EXPECT_EQ(link.poll(), HostLink::kNoEvent);
+  const auto acks = can_acks();
+  ASSERT_EQ(acks.size(), 1u);
+  EXPECT_EQ(acks[0].token, 0x4321);
+  EXPECT_EQ(acks[0].result, BN_ACK_RESULT_BAD_VALUE);
+  EXPECT_EQ(acks[0].field_index, kCalibrationFieldBandgap);
+  EXPECT_TRUE(serial.written.empty());
+}
+
+TEST_F(CanRequestTest, AValidCalibrationOverCanIsHandedOn) {
+  put_on_bus(calibration_frame(valid_calibration()), 3);  // any cut of the bytes will do
+  ASSERT_EQ(link.poll(), HostLink::kCalibration);
+  EXPECT_EQ(link.requested_calibration().bandgap_mV, 1087);
+  EXPECT_EQ(link.requested_calibration().offset_us_q4, -37 * 16);
+  ASSERT_TRUE(link.ack_request(BN_ACK_RESULT_OK));
+  ASSERT_EQ(can_acks().size(), 1u);
+  EXPECT_EQ(can_acks()[0].token, 0x4321);
+}
+
+TEST_F(CanRequestTest, ASerialRequestIsStillAckedOverSerial) {
+  serial.queue(config_frame(valid_config()));
+  ASSERT_EQ(link.poll(), HostLink::kConfig);
+  EXPECT_EQ(link.request_origin(), HostLink::kFromSerial);
+  link.ack_request(BN_ACK_RESULT_OK);
+  EXPECT_TRUE(can_acks().empty());
+  EXPECT_EQ(decode_payloads(serial.written).size(), 1u);
+}
+
+TEST_F(CanRequestTest, SerialAndCanRequestsInterleavedByteWiseStayApart) {
+  // Half a serial frame, a whole CAN request, the rest of the serial frame: two decoders.
+  bn_config_t over_serial = valid_config();
+  over_serial.token = 0x0A0A;
+  const auto serial_wire = config_frame(over_serial);
+  serial.queue(std::vector<uint8_t>(serial_wire.begin(), serial_wire.begin() + 5));
+  put_on_bus(config_frame(valid_config()));
+  ASSERT_EQ(link.poll(), HostLink::kConfig);
+  EXPECT_EQ(link.requested_config().token, 0x1234);
+  link.ack_request(BN_ACK_RESULT_OK);
+  serial.queue(std::vector<uint8_t>(serial_wire.begin() + 5, serial_wire.end()));
+  ASSERT_EQ(link.poll(), HostLink::kConfig);
+  EXPECT_EQ(link.requested_config().token, 0x0A0A);
+  EXPECT_EQ(link.request_origin(), HostLink::kFromSerial);
+}
+
+TEST_F(CanRequestTest, ALostCanFrameCostsTheRequestAndIsCountedNeverSpliced) {
+  put_on_bus(config_frame(valid_config()));
+  ASSERT_GE(can.incoming.size(), 3u);
+  can.incoming.erase(can.incoming.begin() + 1);  // the middle frame never arrived
+  EXPECT_EQ(link.poll(), HostLink::kNoEvent);
+  EXPECT_TRUE(can.frames.empty());  // no ACK: the host times out
+  link.send_status(bn_status_t{});
+  const auto payloads = decode_payloads(serial.written);
+  ASSERT_EQ(payloads.size(), 1u);
+  bn_status_t status{};
+  ASSERT_TRUE(bn_status_unpack(payloads[0].data(), payloads[0].size(), &status));
+  EXPECT_EQ(status.rx_crc_errors + status.rx_cobs_errors + status.rx_length_errors, 1);
+  // The next whole request is found.
+  put_on_bus(config_frame(valid_config()));
+  EXPECT_EQ(link.poll(), HostLink::kConfig);
+}
+
+TEST_F(CanRequestTest, FramesOnOtherIdsAreIgnored) {
+  put_on_bus(config_frame(valid_config()), 8, kRequestId + 1);
+  put_on_bus(config_frame(valid_config()), 8, kBase);  // a RANGE part id, e.g. echoed
+  EXPECT_EQ(link.poll(), HostLink::kNoEvent);
+  EXPECT_TRUE(can.incoming.empty());
+  EXPECT_TRUE(can.frames.empty());
+}
+
+TEST_F(CanRequestTest, ABeaconConfigOverCanIsAnsweredUnsupportedOverCan) {
+  put_on_bus(beacon_config_frame(bn_beacon_config_t{0x0777, 3, 0}));
+  EXPECT_EQ(link.poll(), HostLink::kNoEvent);
+  const auto acks = can_acks();
+  ASSERT_EQ(acks.size(), 1u);
+  EXPECT_EQ(acks[0].token, 0x0777);
+  EXPECT_EQ(acks[0].result, BN_ACK_RESULT_UNSUPPORTED);
+}
+
+TEST_F(CanRequestTest, ARequestOfTheWrongLengthOverCanIsAnsweredBadLengthOverCan) {
+  uint8_t payload[BN_CONFIG_PAYLOAD_LEN];
+  const bn_config_t config = valid_config();
+  const size_t len = bn_config_pack(&config, payload, sizeof payload);
+  put_on_bus(frame(payload, len - 1));
+  EXPECT_EQ(link.poll(), HostLink::kNoEvent);
+  const auto acks = can_acks();
+  ASSERT_EQ(acks.size(), 1u);
+  EXPECT_EQ(acks[0].token, 0x1234);
+  EXPECT_EQ(acks[0].result, BN_ACK_RESULT_BAD_LENGTH);
+}
+
 }  // namespace
 }  // namespace bn
 

@@ -473,6 +473,13 @@ inline bool encode_can(const std::string& type, const nlohmann::json& fields, ui
     frames->assign(buffer, buffer + count);
     return count > 0;
   }
+  if (type == "ACK") {
+    bn_ack_t msg;
+    from_json_fields(fields, &msg);
+    size_t count = bn_can_pack_ack(&msg, base_id, buffer, 8);
+    frames->assign(buffer, buffer + count);
+    return count > 0;
+  }
   return false;
 }
 

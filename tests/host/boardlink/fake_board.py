@@ -1,5 +1,7 @@
 """A board on the far side of a TCP socket (pyserial opens ``socket://127.0.0.1:PORT`` like a
-serial port), for the configure / calibrate tests: it sends STATUS now
+serial port), or with ``can_channel`` on a python-can ``virtual`` bus (the robot_can board:
+requests on the request stream id, everything it sends as the spec's CAN parts), for the
+configure / calibrate tests: it sends STATUS now
 and then, answers CONFIG / CALIBRATION / BEACON_CONFIG with ACKs, and (robot) keeps sending RANGE
 frames for a simulated beacon at a distance the test sets, converted as the firmware converts:
 range = c * (tof - offset) * scale, with a true offset and scale of its own that a calibration
@@ -18,9 +20,11 @@ import threading
 import time
 from dataclasses import dataclass, field
 
+import can
 import numpy as np
 
 from beaconnav.protocol import FINGERPRINT, StreamDecoder, encode_frame
+from beaconnav.protocol.can import CAN_MAX_DATA, REQUEST_STREAM_OFFSET, encode_can
 
 SPEED_MM_PER_US = 0.3432  # 20 degC
 
@@ -43,6 +47,11 @@ class FakeBoard:
     distance_mm: float | None = None
     applied: list[dict[str, object]] = field(default_factory=list)
     answer: bool = True  # False: never ACKs (a dead or foreign board)
+    #: A python-can virtual channel: the board is on that CAN bus instead of a socket.
+    can_channel: str | None = None
+    can_base_id: int = 0x180
+    #: CAN frames the board received on its request stream id (data bytes each).
+    can_request_frames: list[bytes] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         # A socket, not a pty: under load a pty here lost and mangled bytes between the two
@@ -55,7 +64,12 @@ class FakeBoard:
         self._lock = threading.Lock()
         self._rng = np.random.default_rng(self.seed)
         self._seq = 0
-        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._bus: can.BusABC | None = None
+        if self.can_channel is not None:
+            self._bus = can.Bus(interface="virtual", channel=self.can_channel)
+        self._thread = threading.Thread(
+            target=self._run if self._bus is None else self._run_can, daemon=True
+        )
 
     def __enter__(self) -> FakeBoard:
         self._thread.start()
@@ -67,6 +81,8 @@ class FakeBoard:
         if self._conn is not None:
             self._conn.close()
         self._server.close()
+        if self._bus is not None:
+            self._bus.shutdown()
 
     def place(self, distance_mm: float) -> None:
         with self._lock:
@@ -98,9 +114,21 @@ class FakeBoard:
             except OSError:
                 return  # the host closed the port
 
+    def _send(self, frame_type: str, fields: dict[str, object]) -> None:
+        """One frame to the host: serial bytes on the socket, or its CAN parts (a LOG has none:
+        the robot sends LOG over serial only)."""
+        if self._bus is None:
+            self._write(encode_frame(frame_type, fields))
+            return
+        if frame_type == "LOG":
+            return
+        for arbitration_id, data in encode_can(frame_type, fields, base_id=self.can_base_id):
+            self._bus.send(
+                can.Message(arbitration_id=arbitration_id, data=data, is_extended_id=False)
+            )
+
     def _ack(self, token: int, result: int, field_index: int = 255) -> None:
-        ack = {"token": token, "result": result, "field_index": field_index}
-        self._write(encode_frame("ACK", ack))
+        self._send("ACK", {"token": token, "result": result, "field_index": field_index})
 
     def _handle(self, frame_type: str, fields: dict[str, object]) -> None:
         if not self.answer:
@@ -121,14 +149,14 @@ class FakeBoard:
             # bandgap (this board's AVCC is 5.000 V with a 1.100 V bandgap).
             avcc_mV = round(5000 * int(fields["bandgap_mV"]) / 1100)  # type: ignore[call-overload]
             text = f"AVCC, bandgap (mV): {avcc_mV} {fields['bandgap_mV']}"
-            self._write(encode_frame("LOG", {"level": 1, "text": text}))
+            self._send("LOG", {"level": 1, "text": text})
         if frame_type == "BEACON_CONFIG" and not 1 <= int(fields["beacon_id"]) <= 254:  # type: ignore[call-overload]
             self._ack(token, 2, 1)
             return
         self.applied.append({"type": frame_type, **fields})
         self._ack(token, 0)
 
-    def _range(self) -> bytes | None:
+    def _range(self) -> dict[str, object] | None:
         with self._lock:
             if self.kind != "robot" or self.distance_mm is None:
                 return None
@@ -139,18 +167,41 @@ class FakeBoard:
             tof_us = raw_tof_us - self.offset_us
             range_mm = SPEED_MM_PER_US * tof_us * self.scale
         self._seq += 1
-        return encode_frame(
-            "RANGE",
-            {
-                "t_us": self._seq * 50000,
-                "beacon_id": self.beacon_id,
-                "seq": self._seq & 0xFFFF,
-                "tof_us": tof_us,
-                "range_mm": range_mm,
-                "temperature_cC": 2000,
-                "flags": 4,
-            },
-        )
+        return {
+            "t_us": self._seq * 50000,
+            "beacon_id": self.beacon_id,
+            "seq": self._seq & 0xFFFF,
+            "tof_us": tof_us,
+            "range_mm": range_mm,
+            "temperature_cC": 2000,
+            "flags": 4,
+        }
+
+    def _tick(self, now: float, next_status: float, next_range: float) -> tuple[float, float]:
+        if self.kind == "robot" and now >= next_status:
+            next_status = now + self.status_period_s
+            self._send("STATUS", self._status())
+        if now >= next_range:
+            next_range = now + self.range_period_s
+            fields = self._range()
+            if fields is not None:
+                self._send("RANGE", fields)
+        return next_status, next_range
+
+    def _run_can(self) -> None:
+        assert self._bus is not None
+        decoder = StreamDecoder()
+        request_id = self.can_base_id + REQUEST_STREAM_OFFSET
+        next_range = next_status = time.monotonic()
+        while not self._stop.is_set():
+            message = self._bus.recv(0.001)
+            while message is not None:
+                if message.arbitration_id == request_id and len(message.data) <= CAN_MAX_DATA:
+                    self.can_request_frames.append(bytes(message.data))
+                    for frame in decoder.feed(bytes(message.data)):
+                        self._handle(frame.type, dict(frame.fields))
+                message = self._bus.recv(0.0)
+            next_status, next_range = self._tick(time.monotonic(), next_status, next_range)
 
     def _run(self) -> None:
         decoder = StreamDecoder()
@@ -168,13 +219,5 @@ class FakeBoard:
                 data = self._conn.recv(256) if self._conn is not None else b""
             for frame in decoder.feed(data):
                 self._handle(frame.type, dict(frame.fields))
-            now = time.monotonic()
-            if self.kind == "robot" and now >= next_status:
-                next_status = now + self.status_period_s
-                self._write(encode_frame("STATUS", self._status()))
-            if now >= next_range:
-                next_range = now + self.range_period_s
-                wire = self._range()
-                if wire is not None:
-                    self._write(wire)
+            next_status, next_range = self._tick(time.monotonic(), next_status, next_range)
             time.sleep(0.001)

@@ -14,6 +14,9 @@
 
 typedef uint32_t canid_t;
 #define CAN_SFF_MASK 0x000007FFUL
+#define CAN_EFF_FLAG 0x80000000UL
+#define CAN_RTR_FLAG 0x40000000UL
+#define CAN_ERR_FLAG 0x20000000UL
 #define CAN_MAX_DLEN 8
 
 struct can_frame {
@@ -34,6 +37,7 @@ class MCP2515 {
   ERROR setBitrate(const CAN_SPEED speed, const CAN_CLOCK clock);
   ERROR setNormalMode();
   ERROR sendMessage(const struct can_frame* frame);
+  ERROR readMessage(struct can_frame* frame);
 };
 
 #endif  // BN_MCP2515_COMPILE_STUB_H
