@@ -8,7 +8,11 @@ from __future__ import annotations
 
 import itertools
 import json
+import subprocess
 import sys
+import threading
+import time
+from pathlib import Path
 
 import can
 import pytest
@@ -26,6 +30,7 @@ from beaconnav.protocol.can import (
     encode_can,
     encode_can_request,
 )
+from beaconnav.protocol.constants import ANALOG_BANDGAP_MAX_mV
 
 _channels = itertools.count()
 CONFIG_FIELDS = ["action=1", "temperature_override_cC=-32768", "slot_us=0", "beacon_ids=3,5"]
@@ -215,3 +220,112 @@ def test_that_calibrate_over_can_recovers_the_injected_offset_and_scale(
     assert report["scale"] == pytest.approx(0.99, rel=1e-3)
     assert all(abs(e) < 1.0 for e in report["verify_error_mm"].values())
     assert [a["type"] for a in board.applied].count("CALIBRATION") >= 2
+
+
+# ---- against the firmware's own host link (firmware/lib/host_link, compiled natively)
+
+HERE = Path(__file__).parent
+REPO = HERE.parents[2]
+
+
+@pytest.fixture(scope="module")
+def robot_can_link(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """robot_can_link.cpp with every firmware/lib module, as the native tests compile them."""
+    binary = tmp_path_factory.mktemp("robot_can_link") / "robot_can_link"
+    lib = REPO / "firmware" / "lib"
+    includes = [f"-I{d}" for d in sorted(lib.iterdir()) if d.is_dir()]
+    sources = [str(p) for p in sorted(lib.glob("*/*.cpp"))]
+    subprocess.run(
+        ["g++", "-std=gnu++17", "-O1", "-Wall", "-Wextra", "-Werror", "-DBN_NATIVE=1",
+         *includes, f"-I{lib}", f"-I{REPO / 'hardware'}", str(HERE / "robot_can_link.cpp"),
+         *sources, "-o", str(binary)],
+        check=True,
+        capture_output=True,
+    )  # fmt: skip
+    return binary
+
+
+class FirmwareOnBus:
+    """The firmware's host link behind a python-can virtual bus: frames on the bus go to it as
+    lines, its lines go on the bus, and a tick every 0.2 s makes it send STATUS."""
+
+    def __init__(self, binary: Path, name: str) -> None:
+        self._proc = subprocess.Popen(
+            [str(binary)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1
+        )
+        self._bus = can.Bus(interface="virtual", channel=name)
+        self._stop = threading.Event()
+        self.received: list[tuple[int, bytes]] = []  # what the host put on the bus
+        self._threads = [
+            threading.Thread(target=self._to_firmware, daemon=True),
+            threading.Thread(target=self._from_firmware, daemon=True),
+        ]
+
+    def __enter__(self) -> FirmwareOnBus:
+        for thread in self._threads:
+            thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._threads[0].join(timeout=2)
+        assert self._proc.stdin is not None
+        self._proc.stdin.close()
+        self._proc.wait(timeout=10)
+        self._threads[1].join(timeout=2)
+        self._bus.shutdown()
+
+    def _to_firmware(self) -> None:
+        assert self._proc.stdin is not None
+        next_tick = 0.0
+        while not self._stop.is_set():
+            message = self._bus.recv(0.01)
+            if message is not None:
+                self.received.append((message.arbitration_id, bytes(message.data)))
+                self._proc.stdin.write(f"{message.arbitration_id:03x} {message.data.hex()}\n")
+            if time.monotonic() >= next_tick:
+                next_tick = time.monotonic() + 0.2
+                self._proc.stdin.write("tick\n")
+
+    def _from_firmware(self) -> None:
+        assert self._proc.stdout is not None
+        for line in self._proc.stdout:
+            can_id, data = line.split()
+            self._bus.send(
+                can.Message(arbitration_id=int(can_id, 16), data=bytes.fromhex(data),
+                            is_extended_id=False)
+            )  # fmt: skip
+
+
+def test_that_configure_over_can_is_acked_by_the_firmwares_host_link(
+    robot_can_link: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    name = channel()
+    with FirmwareOnBus(robot_can_link, name) as firmware:
+        status = main(["configure", *can_args(name), "CONFIG", *CONFIG_FIELDS])
+    captured = capsys.readouterr()
+    assert status == 0, captured.err
+    assert json.loads(captured.out) == {"request": "CONFIG", "token": 1, "result": "OK"}
+    assert {can_id for can_id, _ in firmware.received} == {0x180 + REQUEST_STREAM_OFFSET}
+
+
+def test_that_the_firmware_refuses_a_calibration_over_can_naming_the_field(
+    robot_can_link: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # The firmware's own check (bandgap_mV above the spec's maximum), not the fake board's.
+    name = channel()
+    fields = [
+        "offset_us=-12.5",
+        "scale=1.01",
+        "min_range_mm=100",
+        "max_range_mm=6000",
+        "max_jitter_mm=0",
+        "max_speed_mm_per_s=0",
+        "median_window=3",
+        f"bandgap_mV={ANALOG_BANDGAP_MAX_mV + 50}",
+    ]
+    with FirmwareOnBus(robot_can_link, name):
+        status = main(["configure", *can_args(name), "CALIBRATION", *fields])
+    err = capsys.readouterr().err
+    assert status == 1 and err.count("\n") == 1
+    assert "CALIBRATION refused by the board: BAD_VALUE (field bandgap_mV)" in err
