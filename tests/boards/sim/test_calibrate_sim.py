@@ -17,12 +17,13 @@ import sys
 import time
 from pathlib import Path
 
+from beaconnav.protocol.constants import SOUND_DEFAULT_TEMPERATURE_cC
 from beaconnav.protocol.sound import speed_of_sound_mps
 from tests.boards.sim.simrun import read_run, start_realtime_sim, static_scene, truth_time_s
 
 TRIGGER_DELAY_US = 100.0
 THRESHOLD_US_PER_M = 20.0
-TEMPERATURE_C = 20.0
+TEMPERATURE_C = SOUND_DEFAULT_TEMPERATURE_cC / 100.0
 C_MM_PER_US = speed_of_sound_mps(TEMPERATURE_C) / 1000.0
 #: range_mm = c * (tof - offset) * scale is right when offset = the burst delay and
 #: scale = 1 / (1 + c * threshold): the detection delay grows with range.
