@@ -20,10 +20,11 @@ Data:
 The particle filter runs with ``FILTER_SEEDS`` seeds on the real runs (the spread across
 seeds, one row each) and with the world's seed on the simulated ones.
 
-Every method starts from the true first pose. The smoother is initialised from the
-calibrating filter's poses, GTSAM batch from the EKF's. Numbers are RMSE and max position
-error over the poses at range times, interpolating the truth; wall-clock seconds on a shared
-2-core machine.
+Every method starts from the true first pose (on Plaza the heading corrected for the ground
+truth's offset from the direction of travel: :func:`heading_offset_rad`). The smoother is
+initialised from the calibrating filter's poses, GTSAM batch from the EKF's. Numbers are RMSE
+and max position error over the poses at range times, interpolating the truth; wall-clock
+seconds on a shared 2-core machine.
 """
 
 from __future__ import annotations
@@ -94,6 +95,22 @@ class Row:
 
 
 # ------------------------------------------------------------------------------ data
+def heading_offset_rad(truth: np.ndarray, min_speed_m_s: float = 0.3) -> float:
+    """Circular mean of (truth heading - direction of travel) while the robot drives.
+
+    Plaza2's ground-truth heading column points backwards (the offset is pi to within
+    0.06 rad over the whole run; Plaza1's is 0.02 rad): a start pose taken from it as it is
+    would send every method off in the opposite direction. The start heading is the truth's
+    minus this offset, the same for every method.
+    """
+    step = np.diff(truth[:, 1:3], axis=0)
+    speed = np.hypot(step[:, 0], step[:, 1]) / np.maximum(np.diff(truth[:, 0]), 1e-9)
+    moving = speed > min_speed_m_s
+    travel = np.arctan2(step[moving, 1], step[moving, 0])
+    offset = np.exp(1j * (truth[1:, 3][moving] - travel))
+    return float(np.angle(offset.mean()))
+
+
 def plaza(name: str) -> Dataset | None:
     spec = importlib.util.find_spec("gtsam")
     if spec is None or not spec.submodule_search_locations:
@@ -120,13 +137,15 @@ def plaza(name: str) -> Dataset | None:
     xs = np.concatenate((truth[:, 1], [b.x for b in beacons]))
     ys = np.concatenate((truth[:, 2], [b.y for b in beacons]))
     area = BoxMap(xs.min() - 10, ys.min() - 10, xs.max() + 10, ys.max() + 10)
+    start = truth[0, 1:4].copy()
+    start[2] -= heading_offset_rad(truth)
     radio = PRESETS["radio"]["ranges"]
     return Dataset(
         name=f"{name} (real, 4 radio tags)",
         deployment=deployment,
         events=events,
         truth=truth,
-        start=truth[0, 1:4].copy(),
+        start=start,
         noise=RangeNoise(**radio, z_max_m=150.0),
         odometry=OdometryNoise(alpha1=0.02, alpha2=0.001, alpha3=0.002, alpha4=0.001),
         area=area,
@@ -375,14 +394,26 @@ def _rates(speed: SpeedResult) -> tuple[float, float]:
     return speed.cpu_rate, speed.wall_rate
 
 
-def main() -> None:
+ROW_SETS = ("all", "plaza", "sim")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``--rows plaza`` (the real runs and the update rate, minutes) or ``--rows sim`` (the
+    simulated worlds) write ``baselines-plaza.md`` / ``baselines-sim.md``; ``all`` (the
+    default, what ``make bench`` runs) writes ``baselines.md``."""
+    import argparse
     import tempfile
 
+    parser = argparse.ArgumentParser(prog="python -m bench.bench_baselines")
+    parser.add_argument("--rows", choices=ROW_SETS, default="all")
+    args = parser.parse_args(argv if argv is not None else [])
+    results = RESULTS if args.rows == "all" else RESULTS.with_name(f"baselines-{args.rows}.md")
     started = time.perf_counter()
     load = os.getloadavg()[0]
     rows: list[Row] = []
     skipped: list[str] = []
-    for name in ("Plaza1", "Plaza2"):
+    plaza_names = ("Plaza1", "Plaza2") if args.rows in ("all", "plaza") else ()
+    for name in plaza_names:
         data = plaza(name)
         if data is None:
             skipped.append(name)
@@ -400,14 +431,18 @@ def main() -> None:
         "repeated-beacon ping order",
         "ranges file rows shuffled",
     ]
+    if args.rows == "plaza":
+        kinds = []
     with tempfile.TemporaryDirectory() as scratch:
         for kind in kinds:
             for seed in range(SIM_SEEDS):
                 rows += run_methods(simulated(kind, seed, Path(scratch)), seed)
+    speed_load = os.getloadavg()[0]
     speeds = [
         (particles, calibrate, *_rates(measure_speed(particles, calibrate=calibrate)))
         for particles in (10_000,)
         for calibrate in (False, True)
+        if args.rows != "sim"
     ]
     lines = [
         "# Baselines side by side (`bench/bench_baselines.py`)",
@@ -420,7 +455,15 @@ def main() -> None:
         "wheel's Data folder (not in this repository)."
         + (f" Skipped (not installed): {', '.join(skipped)}." if skipped else ""),
         f"Simulated rows: {SIM_SEEDS} seeds each (one line per seed: the spread across seeds). "
-        f"Particle filter: {PARTICLES} particles.",
+        f"Particle filter: {PARTICLES} particles, the `--sensor radio` preset's range noise on "
+        "Plaza.",
+        "",
+        "Same information for every method: each starts from the true first pose (Plaza: the "
+        "heading is the ground truth's less its offset from the direction of travel, pi on "
+        "Plaza2, whose ground-truth heading points backwards); the filter gets it through its "
+        "initial pose option (`--initial-pose`), GTSAM as a prior on the first pose, the EKF "
+        "and dead reckoning as their start. GTSAM batch starts its iterations from the EKF's "
+        "path, the beaconnav smoother from the calibrating filter's.",
         "",
         "| data | method | RMSE (m) | max (m) | max / RMSE | wall s | note |",
         "| --- | --- | ---: | ---: | ---: | ---: | --- |",
@@ -453,20 +496,30 @@ def main() -> None:
                 f"{worst / rmse:.1f} (RMSE over {len(each)} runs {min(each):.3f}-"
                 f"{max(each):.3f} m){'' if holds else ' — goal not met'}"
             )
+    if not speeds:
+        results.parent.mkdir(parents=True, exist_ok=True)
+        results.write_text("\n".join(lines) + "\n")
+        print(f"wrote {results}")
+        return
     lines += [
         "",
         "## Update rate (10,000 particles, 8 beacons: predict + 8 ranges + estimate + resample "
         "when due; robust mixture on)",
+        "",
+        f"Load average when measured: {speed_load:.2f} (2 shared cores; updates per CPU-second "
+        "is the one-core figure, the goal is >= 700).",
         "",
         "| particles | self-calibration | updates / CPU-second | updates / wall-second |",
         "| ---: | --- | ---: | ---: |",
     ]
     for particles, calibrate, cpu, wall in speeds:
         lines.append(f"| {particles:,} | {'on' if calibrate else 'off'} | {cpu:.0f} | {wall:.0f} |")
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text("\n".join(lines) + "\n")
-    print(f"wrote {RESULTS}")
+    results.parent.mkdir(parents=True, exist_ok=True)
+    results.write_text("\n".join(lines) + "\n")
+    print(f"wrote {results}")
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    main(sys.argv[1:])

@@ -47,6 +47,7 @@ as needed for the KL divergence between sample and true posterior to stay below
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -86,6 +87,13 @@ class LocalizerConfig:
     max_inject_fraction: float = 0.25
     #: Below this, 1 - w_fast / w_slow is noise of the likelihood average, not a kidnap.
     min_inject_fraction: float = 0.15
+    #: Injection also needs the belief to have failed to explain at least
+    #: ``inject_min_inconsistent`` of the last ``inject_window_updates`` updates with ranges
+    #: (their ranges no likelier than twice the outlier floor, as ``ranges_rejected`` counts
+    #: them), from two beacons or more: one range off, or one biased beacon, is not a
+    #: kidnap. 0: the likelihood averages alone decide (plain augmented MCL).
+    inject_window_updates: int = 8
+    inject_min_inconsistent: int = 3
     # KLD-sampling.
     kld: bool = False
     kld_epsilon: float = 0.05
@@ -114,6 +122,8 @@ class LocalizerConfig:
             )
         if self.n_particles < 1:
             raise ValueError("n_particles must be at least 1")
+        if self.inject_window_updates < 1 or self.inject_min_inconsistent < 0:
+            raise ValueError("inject_window_updates must be >= 1, inject_min_inconsistent >= 0")
 
 
 @dataclass(frozen=True)
@@ -189,6 +199,11 @@ class ParticleFilter:
         self._batch_ranges = 0
         self._batch_miss_evidence = 0.0
         self._batch_log_sigma = 0.0
+        self._batch_indices: set[int] = set()
+        #: Per recent update with ranges: (ranges inconsistent with the belief?, beacons).
+        self._consistency: deque[tuple[bool, frozenset[int]]] = deque(
+            maxlen=config.inject_window_updates
+        )
         self.resample_count = 0
         self.injected_total = 0
         self._free_space: FreeSpaceSampler | None = None
@@ -224,6 +239,7 @@ class ParticleFilter:
         self._xy32 = None
         self.w_slow = 0.0
         self.w_fast = 0.0
+        self._consistency.clear()
 
     def init_gaussian(self, mean: tuple[float, float, float], covariance: FloatArray) -> None:
         poses = self.rng.multivariate_normal(np.asarray(mean), covariance, self.config.n_particles)
@@ -332,6 +348,7 @@ class ParticleFilter:
             self._add_log_likelihood(self.range_log_likelihood(index, range_m, sigma_m))
         self._batch_ranges += 1
         self._batch_log_sigma += math.log(max(sigma, 1e-6))
+        self._batch_indices.add(index)
 
     def _calibrated_update(self, index: int, range_m: float, sigma_m: float) -> FloatArray:
         """Marginal log-likelihood per particle, and theta's Kalman update (module doc)."""
@@ -464,8 +481,22 @@ class ParticleFilter:
             min_separation_m=cfg.mode_min_separation_m,
         ).multimodal
 
+    @property
+    def outlier_log_density(self) -> float:
+        """log of twice the outlier floor: a range whose evidence log p(z | past) is below
+        it was explained no better than by an outlier (the runner counts it rejected)."""
+        return math.log(2.0 * self.config.ranges.outlier_density())
+
+    def lost(self) -> bool:
+        """Did the belief fail to explain enough recent ranges, from two beacons or more?"""
+        needed = self.config.inject_min_inconsistent
+        if needed == 0:
+            return True
+        bad = [beacons for inconsistent, beacons in self._consistency if inconsistent]
+        return len(bad) >= needed and len(frozenset().union(*bad)) >= 2
+
     def inject_fraction(self) -> float:
-        if self.config.alpha_fast <= 0.0 or self.w_slow <= 0.0:
+        if self.config.alpha_fast <= 0.0 or self.w_slow <= 0.0 or not self.lost():
             return 0.0
         return min(self.config.max_inject_fraction, max(0.0, 1.0 - self.w_fast / self.w_slow))
 
@@ -477,11 +508,14 @@ class ParticleFilter:
         self._batch_ranges = 0
         self._batch_miss_evidence = 0.0
         self._batch_log_sigma = 0.0
+        indices = frozenset(self._batch_indices)
+        self._batch_indices = set()
         if ranges == 0:
             self.last_range_evidence = None
             return
         per_range = range_evidence / ranges
         self.last_range_evidence = per_range
+        self._consistency.append((per_range < self.outlier_log_density, indices))
         relative = per_range + log_sigma / ranges + 0.5 * math.log(2.0 * math.pi)
         w_avg = math.exp(min(max(relative, -300.0), 300.0))
         if self.w_slow <= 0.0:

@@ -298,7 +298,6 @@ class Localizer:
         self._recent: dict[int, RecentRange] = {}
         self._z_max_m = self.config.ranges.z_max_m
         self._calibration = deployment.calibration
-        self._log_outlier = math.log(2.0 * self.config.ranges.outlier_density())
         #: Time of the last estimate handed out (rate_hz coasting starts after it).
         self.last_output_s = -math.inf
 
@@ -444,7 +443,7 @@ class Localizer:
         estimate = pf.finish_update(self._batch_t_s, proposal)
         if range_count:
             evidence = pf.last_range_evidence
-            if evidence is not None and evidence < self._log_outlier:
+            if evidence is not None and evidence < pf.outlier_log_density:
                 self.stats.ranges_rejected += range_count
             else:
                 self.stats.ranges_used += range_count

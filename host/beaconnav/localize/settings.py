@@ -138,6 +138,22 @@ PARAMETERS: tuple[Parameter, ...] = (
     P("injection", "alpha_fast", "1/range", "rate of the short-term average (0: off)", minimum=0.0),
     P("injection", "max_inject_fraction", "1", "largest share replaced per update", minimum=0.0),
     P("injection", "min_inject_fraction", "1", "smaller shares are noise: none", minimum=0.0),
+    P(
+        "injection",
+        "inject_window_updates",
+        "updates",
+        "recent updates with ranges that the lost test looks at",
+        "integer",
+        minimum=1,
+    ),
+    P(
+        "injection",
+        "inject_min_inconsistent",
+        "updates",
+        "inject only when this many of them were outliers (2+ beacons; 0: off)",
+        "integer",
+        minimum=0,
+    ),
     P("runner", "recent_window_s", "s", "ranges this recent define the annuli", minimum=0.0),
     P("runner", "motion_m_per_s", "m/s", "annuli of older ranges widen this fast", minimum=0.0),
     # Update policy.

@@ -121,3 +121,41 @@ def test_that_a_timeout_moves_weight_out_of_the_beacons_coverage() -> None:
     expected = before * odds / (before * odds + (1 - before))
     assert after == pytest.approx(expected, rel=1e-6)
     assert after < before / 10
+
+
+def _tracked(**config: object) -> ParticleFilter:
+    """A filter tracking (1, 1.5) with four beacons, one range per update (as a radio does)."""
+    deployment = ring_deployment(
+        [(0.0, 0.0), (4.0, 0.0), (4.0, 2.8), (0.0, 2.8)],
+        centre=(2.0, 0.0),
+        coverage="disc",
+        max_range_m=8.0,
+    )
+    settings = LocalizerConfig(
+        n_particles=2000, ranges=RangeNoise(sigma0_m=0.05, sigma_per_m=0.0), **config
+    )  # type: ignore[arg-type]
+    pf = ParticleFilter(
+        BeaconTable.from_deployment(deployment), AREA, settings, np.random.default_rng(11)
+    )
+    pf.init_gaussian((1.0, 1.5, 0.0), np.diag([0.02**2, 0.02**2, 0.01]))
+    return pf
+
+
+def _range_update(pf: ParticleFilter, index: int, offset_m: float = 0.0) -> int:
+    true_range = math.hypot(1.0 - pf.beacons.x_m[index], 1.5 - pf.beacons.y_m[index])
+    pf.update_range(index, true_range + offset_m)
+    return pf.finish_update(0.0).injected
+
+
+def test_that_one_biased_beacon_does_not_inject_but_a_kidnap_does() -> None:
+    # Every fourth range 2 m long (one biased beacon): plain augmented MCL (gate 0) takes the
+    # drop of the likelihood average for a kidnap; the gate needs two beacons disagreeing.
+    for gate, expect_injection in ((3, False), (0, True)):
+        pf = _tracked(inject_min_inconsistent=gate)
+        assert sum(_range_update(pf, k % 4) for k in range(200)) == 0
+        injected = sum(_range_update(pf, k % 4, 2.0 if k % 4 == 2 else 0.0) for k in range(48))
+        assert (injected > 0) == expect_injection
+    # Ranges from every beacon disagreeing with the belief (a kidnap): injection.
+    pf = _tracked()
+    assert sum(_range_update(pf, k % 4) for k in range(200)) == 0
+    assert sum(_range_update(pf, k % 4, offset_m=2.0) for k in range(12)) > 0
