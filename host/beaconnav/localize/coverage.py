@@ -87,6 +87,11 @@ class BeaconTable:
         )
 
 
+#: Largest raster (cells, with the border) for which :meth:`Visibility.visible_in_box` keeps
+#: summed-area tables (4 bytes a cell per beacon).
+BOX_TABLE_MAX_CELLS = 1_000_000
+
+
 class Visibility:
     """Beacon visibility (coverage model, and walls when a map is given) on a raster.
 
@@ -119,6 +124,7 @@ class Visibility:
             self._visible[index] = self._padded(beacons.heard(index, x, y, self.area))
         self._free = self._padded(self.area.is_free(centres)).astype(bool)
         self._log_tables: dict[tuple[float, float], Float32Array] = {}
+        self._box_tables: dict[int, IntArray] = {}
 
     def log_probability_raster(self, if_hidden: float, if_visible: float) -> Float32Array:
         """Per beacon and cell: ``log(if_visible)`` where visible, ``log(if_hidden)`` elsewhere.
@@ -156,6 +162,53 @@ class Visibility:
         flat *= self.cols + 2
         flat += col.astype(np.intp)
         return flat
+
+    def cell_box(
+        self, x_m: FloatArray | Float32Array, y_m: FloatArray | Float32Array
+    ) -> tuple[int, int, int, int]:
+        """First and last row and column (padded raster, inclusive) of the points' cells:
+        :meth:`cells` is monotonic in x and y, so the cells of the extremes bound them all
+        (computed by :meth:`cells` itself, in the points' precision)."""
+        corners_x = x_m[[int(np.argmin(x_m)), int(np.argmax(x_m))]]
+        corners_y = y_m[[int(np.argmin(y_m)), int(np.argmax(y_m))]]
+        low, high = (int(c) for c in self.cells(corners_x, corners_y))
+        width = self.cols + 2
+        return low // width, high // width, low % width, high % width
+
+    def _box_holds(self, key: int, box: tuple[int, int, int, int]) -> bool | None:
+        """True if every cell of ``box`` (from :meth:`cell_box`) is set in raster ``key``
+        (a beacon index, or -1 for free space), False if none is, None if some are: four
+        lookups in the raster's summed-area table (made on first use; None for rasters
+        larger than ``BOX_TABLE_MAX_CELLS``, whose tables would cost too much memory)."""
+        table = self._box_tables.get(key)
+        if table is None:
+            if (self.rows + 2) * (self.cols + 2) > BOX_TABLE_MAX_CELLS:
+                return None
+            raster = self._free if key < 0 else self._visible[key]
+            grid = raster.reshape(self.rows + 2, self.cols + 2).astype(np.int32)
+            table = np.zeros((self.rows + 3, self.cols + 3), dtype=np.int32)
+            np.cumsum(np.cumsum(grid, axis=0), axis=1, out=table[1:, 1:])
+            self._box_tables[key] = table
+        row0, row1, col0, col1 = box
+        count = int(
+            table[row1 + 1, col1 + 1]
+            - table[row0, col1 + 1]
+            - table[row1 + 1, col0]
+            + table[row0, col0]
+        )
+        if count == 0:
+            return False
+        if count == (row1 - row0 + 1) * (col1 - col0 + 1):
+            return True
+        return None
+
+    def visible_in_box(self, index: int, box: tuple[int, int, int, int]) -> bool | None:
+        """Beacon ``index`` visible from every cell of ``box`` (True), from none (False)?"""
+        return self._box_holds(index, box)
+
+    def free_in_box(self, box: tuple[int, int, int, int]) -> bool | None:
+        """Every cell of ``box`` free (True), none (False), or some (None)?"""
+        return self._box_holds(-1, box)
 
     def visible_cells(self, index: int, cells: IndexArray) -> UInt8Array:
         looked_up: UInt8Array = self._visible[index].take(cells)

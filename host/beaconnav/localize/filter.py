@@ -126,6 +126,12 @@ class LocalizerConfig:
             raise ValueError("inject_window_updates must be >= 1, inject_min_inconsistent >= 0")
 
 
+def _log_pair(if_hidden: float, if_visible: float) -> tuple[float, float]:
+    """(log if_hidden, log if_visible) rounded to single precision like the log rasters."""
+    logs = np.log(np.array([if_hidden, if_visible], dtype=np.float64)).astype(np.float32)
+    return float(logs[0]), float(logs[1])
+
+
 @dataclass(frozen=True)
 class PoseEstimate:
     t_s: float
@@ -180,6 +186,9 @@ class ParticleFilter:
         self._log_miss = self.visibility.log_probability_raster(
             1.0 - noise.p_detect_hidden, 1.0 - noise.p_detect_visible
         )
+        # The rasters' two values (single precision, as the rasters hold them), by visibility.
+        self._log_detect_values = _log_pair(noise.p_detect_hidden, noise.p_detect_visible)
+        self._log_miss_values = _log_pair(1.0 - noise.p_detect_hidden, 1.0 - noise.p_detect_visible)
         receiver = config.receiver_height_m
         height = beacons.height_m - receiver if receiver is not None else 0.0 * beacons.height_m
         self._height_sq = height * height
@@ -192,8 +201,13 @@ class ParticleFilter:
             self.calib_mean, self.calib_cov = self._calibration_prior()
         self.log_w = np.zeros(config.n_particles)
         self._log_sum = math.log(config.n_particles)
+        #: A constant part of every log-weight not yet added to ``log_w`` (detection terms
+        #: that are the same for the whole set): only the evidence sees it.
+        self._log_w_offset = 0.0
         self._cells: IndexArray | None = None
         self._xy32: tuple[Float32Array, Float32Array] | None = None
+        self._box: tuple[int, int, int, int] | None = None
+        self._uniform: dict[int, float | None] = {}
         self.w_slow = 0.0
         self.w_fast = 0.0
         self._batch_ranges = 0
@@ -235,8 +249,8 @@ class ParticleFilter:
             self.calib_mean, self.calib_cov = self._calibration_prior()
         self.log_w = np.zeros(self.n)
         self._log_sum = math.log(self.n)
-        self._cells = None
-        self._xy32 = None
+        self._log_w_offset = 0.0
+        self._moved()
         self.w_slow = 0.0
         self.w_fast = 0.0
         self._consistency.clear()
@@ -273,11 +287,39 @@ class ParticleFilter:
             sample_motion(self.state, increment, self.config.odometry, self.rng)
         else:
             sample_composite(self.state, increment, covariance, self.rng)
-        self._cells = None
-        self._xy32 = None
+        self._moved()
+        everywhere = self.visibility.free_in_box(self.cell_box())
+        if everywhere is True:
+            return  # every particle's cell is free
+        if everywhere is False:
+            self._log_w_offset += self.config.occupied_log_weight
+            return
         free = self.visibility.free_cells(self.cells())
         if not free.all():
             self.log_w[~free] += self.config.occupied_log_weight
+
+    def _moved(self) -> None:
+        """The particles moved (or were replaced): forget what was derived from positions."""
+        self._cells = None
+        self._xy32 = None
+        self._box = None
+        self._uniform = {}
+
+    def cell_box(self) -> tuple[int, int, int, int]:
+        """The raster rows and columns the particles occupy (see ``Visibility.cell_box``)."""
+        if self._box is None:
+            x32, y32 = self.xy32()
+            self._box = self.visibility.cell_box(x32, y32)
+        return self._box
+
+    def _detect_log(self, index: int) -> float | None:
+        """log p(detect) of beacon ``index`` if it is one value for every particle (the set
+        sits in cells that all see the beacon, or none does): one number instead of a lookup
+        per particle. None when it varies."""
+        if index not in self._uniform:
+            visible = self.visibility.visible_in_box(index, self.cell_box())
+            self._uniform[index] = None if visible is None else self._log_detect_values[visible]
+        return self._uniform[index]
 
     def xy32(self) -> tuple[Float32Array, Float32Array]:
         """Single-precision copies of the particle positions for the measurement hot path.
@@ -314,21 +356,39 @@ class ParticleFilter:
         """1 where beacon ``index`` is visible from the particle, else 0."""
         return self.visibility.visible_cells(index, self.cells())
 
+    def _add_detection(self, index: int) -> None:
+        """Weight by p(detect) of beacon ``index`` (a constant goes to the offset)."""
+        detect = self._detect_log(index)
+        if detect is None:
+            self.log_w += self._log_detect[index].take(self.cells())
+        else:
+            self._log_w_offset += detect
+
     def _add_log_likelihood(self, log_likelihood: FloatArray) -> None:
         """Weight by a likelihood. Normalisation (one exp over all particles) is left to
         :meth:`finish_update`: log-weights of a few updates cannot overflow a float64."""
         self.log_w += log_likelihood
 
-    def _normalise(self) -> tuple[float, float]:
-        """Subtract the maximum log-weight; returns log(sum of weights) before and after."""
+    def _normalise(self) -> tuple[float, float, FloatArray]:
+        """Subtract the maximum log-weight; returns log(sum of weights) before and after,
+        and the normalised weights.
+
+        One exponential, in single precision (4x faster; weights below e^-87 of the best
+        particle's underflow to 0, which no estimate or resampling can tell from e^-87)."""
+        offset = self._log_w_offset
+        self._log_w_offset = 0.0
         peak = float(np.max(self.log_w))
         if not math.isfinite(peak):
             # Cannot happen with the likelihood floor; recover rather than divide by zero.
             self.log_w = np.zeros(self.n)
-            return math.log(self.n), math.log(self.n)
+            return math.log(self.n), math.log(self.n), np.full(self.n, 1.0 / self.n)
         self.log_w -= peak
-        log_sum = math.log(float(np.sum(np.exp(self.log_w))))
-        return peak + log_sum, log_sum
+        weights32 = np.exp(self.log_w.astype(np.float32))
+        total = float(weights32.sum(dtype=np.float64))
+        weights = weights32.astype(np.float64)
+        weights /= total
+        log_sum = math.log(total)
+        return peak + offset + log_sum, log_sum, weights
 
     def range_log_likelihood(
         self, index: int, range_m: float, sigma_m: float | None = None
@@ -336,7 +396,11 @@ class ParticleFilter:
         """log p(range | particle) for beacon ``index`` (tabulated mixture + detection);
         ``sigma_m`` replaces the noise model's sigma for this range."""
         log_likelihood = self._table.log_likelihood(range_m, self.predicted_range(index), sigma_m)
-        log_likelihood += self._log_detect[index].take(self.cells())
+        detect = self._detect_log(index)
+        if detect is None:
+            log_likelihood += self._log_detect[index].take(self.cells())
+        else:
+            log_likelihood += detect
         return log_likelihood
 
     def update_range(self, index: int, range_m: float, sigma_m: float | None = None) -> None:
@@ -345,7 +409,11 @@ class ParticleFilter:
         if self.config.calibrate:
             self._add_log_likelihood(self._calibrated_update(index, range_m, sigma))
         else:
-            self._add_log_likelihood(self.range_log_likelihood(index, range_m, sigma_m))
+            log_likelihood = self._table.log_likelihood(
+                range_m, self.predicted_range(index), sigma_m
+            )
+            self._add_log_likelihood(log_likelihood)
+            self._add_detection(index)
         self._batch_ranges += 1
         self._batch_log_sigma += math.log(max(sigma, 1e-6))
         self._batch_indices.add(index)
@@ -401,7 +469,11 @@ class ParticleFilter:
             )
             mean += ph * (residual_bar / innovation_var)
             cov -= np.multiply.outer(ph, ph) / innovation_var
-        log_likelihood += self._log_detect[index].take(self.cells())
+        detect = self._detect_log(index)
+        if detect is None:
+            log_likelihood += self._log_detect[index].take(self.cells())
+        else:
+            log_likelihood += detect
         return log_likelihood
 
     def calibration_estimate(self) -> tuple[FloatArray, FloatArray]:
@@ -424,7 +496,11 @@ class ParticleFilter:
             1.0 - p_visible
         )
         self._batch_miss_evidence += math.log(max(p_miss, 1e-300))
-        self._add_log_likelihood(self._log_miss[index].take(self.cells()))
+        visible = self.visibility.visible_in_box(index, self.cell_box())
+        if visible is None:
+            self._add_log_likelihood(self._log_miss[index].take(self.cells()))
+        else:
+            self._log_w_offset += self._log_miss_values[visible]
         return p_visible
 
     def probability_visible(self, index: int) -> float:
@@ -451,7 +527,11 @@ class ParticleFilter:
         )
         deviations = self.state - np.array([[mean_x], [mean_y], [mean_theta]])
         deviations[2] = wrap_angle(deviations[2])
-        covariance = np.einsum("ij,kj->ik", deviations * w, deviations)
+        # Single precision for the products (deviations are small: 1e-7 of them is nothing).
+        deviations32 = deviations.astype(np.float32)
+        covariance = np.einsum(
+            "ij,kj->ik", deviations32 * w.astype(np.float32), deviations32
+        ).astype(np.float64)
         return PoseEstimate(
             t_s=t_s,
             x_m=mean_x,
@@ -470,7 +550,9 @@ class ParticleFilter:
         # whose largest position variance is below that cannot pass the test: skip it (the
         # usual case while tracking, and the expensive part of an update otherwise).
         floor = cfg.mode_min_mass * (1.0 - cfg.mode_min_mass) * cfg.mode_min_separation_m**2
-        if float(np.linalg.eigvalsh(covariance[:2, :2])[-1]) < floor:
+        a, b, c = float(covariance[0, 0]), float(covariance[0, 1]), float(covariance[1, 1])
+        largest = 0.5 * (a + c) + math.hypot(0.5 * (a - c), b)  # of the 2x2 position block
+        if largest < floor:
             return False
         return detect_two_modes(
             self.poses[:, :2],
@@ -552,11 +634,9 @@ class ParticleFilter:
 
     def finish_update(self, t_s: float, proposal: InjectionProposal | None = None) -> PoseEstimate:
         """End an update: report the estimate, then resample (and inject) when due."""
-        log_sum_before, log_sum = self._normalise()
+        log_sum_before, log_sum, weights = self._normalise()
         # log p(this update's measurements | the past): the chain rule over its measurements.
         self._track_likelihood(log_sum_before - self._log_sum)
-        weights = np.exp(self.log_w)
-        weights /= float(weights.sum())
         estimate = self.estimate(t_s, weights)
         fraction = self.inject_fraction()
         injected = 0
@@ -583,8 +663,7 @@ class ParticleFilter:
             self.state = state
             self.log_w = np.zeros(count)
             log_sum = math.log(count)
-            self._cells = None
-            self._xy32 = None
+            self._moved()
             self.resample_count += 1
             self.injected_total += injected
         # log(sum of weights) now: the reference for the next update's evidence.

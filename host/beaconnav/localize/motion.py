@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from beaconnav._types import FloatArray
+from beaconnav._types import Float32Array, FloatArray
 from beaconnav.geometry import wrap_angle
 from beaconnav.motion import (
     OdometryNoise,
@@ -36,6 +36,33 @@ __all__ = [
 ]
 
 
+#: Standard normal quantiles at the midpoints of 2^16 equal-probability bins, scaled to unit
+#: variance: a uniform 16-bit integer picks one, so a normal draw costs a quarter of a 64-bit
+#: random word and one table lookup instead of numpy's ziggurat (4x faster for a particle
+#: set's motion noise, the costliest step of an update). The draws are a discretisation of
+#: N(0, 1) with steps of 4e-5 near 0 and truncated at 4.3 sigma (both far below what the
+#: odometry model itself can claim).
+def _quantile_table() -> Float32Array:
+    from scipy.special import ndtri
+
+    levels = ndtri((np.arange(65536, dtype=np.float64) + 0.5) / 65536.0)
+    levels /= math.sqrt(float(np.mean(levels * levels)))
+    table: Float32Array = levels.astype(np.float32)
+    return table
+
+
+_NORMAL_TABLE = _quantile_table()
+
+
+def standard_normal32(rng: np.random.Generator, rows: int, count: int) -> Float32Array:
+    """``(rows, count)`` float32 draws from (the 2^16-level discretisation of) N(0, 1)."""
+    total = rows * count
+    words = rng.bit_generator.random_raw((total + 3) // 4)
+    picks = np.asarray(words, dtype=np.uint64).view(np.uint16)[:total]
+    draws: Float32Array = _NORMAL_TABLE.take(picks).reshape(rows, count)
+    return draws
+
+
 def sample_motion(
     state: FloatArray,
     increment: tuple[float, float, float],
@@ -49,7 +76,7 @@ def sample_motion(
     # Noise in single precision: drawing it is the costliest step of an update and 1e-7
     # relative precision is plenty for noise; poses accumulate in double precision.
     f32 = np.float32
-    draws = rng.standard_normal((3, count), dtype=f32)
+    draws = standard_normal32(rng, 3, count)
     rot1_noise = draws[0]
     rot1_noise *= f32(math.sqrt(var_rot1))
     heading = state[2] + rot1_noise
@@ -80,7 +107,7 @@ def sample_composite(
     f32 = np.float32
     # A tiny jitter keeps the factorisation defined when a component has no noise.
     factor = np.linalg.cholesky(covariance + 1e-12 * np.eye(3)).astype(f32)
-    draws = factor @ rng.standard_normal((3, count), dtype=f32)
+    draws = factor @ standard_normal32(rng, 3, count)
     dx = draws[0]
     dx += f32(increment[0])
     dy = draws[1]

@@ -154,11 +154,10 @@ class RangeLikelihoodTable:
             return np.full(len(predicted_m), math.log(1e-12))
         sigma = noise.sigma_at(measured_m) if sigma_m is None else max(sigma_m, 1e-6)
         table, low, inv_step = self._table(sigma)
-        # index = (z - r - low) / step + 0.5, rounded down, clamped to the table's ends
-        # (clamping the floats is ~3x cheaper than take(mode="clip")).
+        # index = (z - r - low) / step + 0.5, truncated, clamped to the table's ends by take
+        # (numpy 2: clipping in take is cheaper than clamping the floats first; truncation
+        # toward zero of an index in (-1, 0) gives 0 either way, as does the clip below it).
         predicted_m *= predicted_m.dtype.type(-inv_step)
         predicted_m += predicted_m.dtype.type((measured_m - low) * inv_step + 0.5)
-        np.maximum(predicted_m, 0.0, out=predicted_m)
-        np.minimum(predicted_m, len(table) - 1, out=predicted_m)
-        looked_up: FloatArray = table.take(predicted_m.astype(np.intp))
+        looked_up: FloatArray = table.take(predicted_m.astype(np.intp), mode="clip")
         return looked_up

@@ -76,3 +76,30 @@ def test_that_a_floor_plan_wall_blocks_a_beacon_through_the_adapter() -> None:
     y = np.array([0.5, 0.5, 0.75])
     assert visibility.visible(0, x, y).tolist() == [True, False, False]
     assert visibility.free(x, y).tolist() == [True, True, False]
+
+
+def test_that_the_box_shortcut_agrees_with_the_cells_it_covers() -> None:
+    deployment = ring_deployment([(0.5, 0.5), (3.5, 0.5), (3.5, 3.5), (0.5, 3.5)], (2.0, 2.0))
+    beacons = BeaconTable.from_deployment(deployment)
+    visibility = Visibility(beacons, WallMap(), cell_m=0.1)
+    rng = np.random.default_rng(4)
+    answers: set[bool | None] = set()
+    for _ in range(300):
+        centre = rng.uniform(-0.5, 4.5, 2)
+        spread = rng.uniform(0.0, 0.6)
+        points = centre + spread * rng.standard_normal((50, 2))
+        x32 = points[:, 0].astype(np.float32)
+        y32 = points[:, 1].astype(np.float32)
+        box = visibility.cell_box(x32, y32)
+        cells = visibility.cells(x32, y32)
+        for index in range(len(beacons)):
+            seen = visibility.visible_cells(index, cells).astype(bool)
+            verdict = visibility.visible_in_box(index, box)
+            answers.add(verdict)
+            if verdict is not None:
+                assert (seen == verdict).all()
+        free = visibility.free_cells(cells)
+        verdict = visibility.free_in_box(box)
+        if verdict is not None:
+            assert (free == verdict).all()
+    assert answers == {True, False, None}
