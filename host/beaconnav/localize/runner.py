@@ -179,7 +179,9 @@ class RunnerOptions:
     lateration_window_s: float = 1.0
     #: Injection: ranges heard within this window define the annuli.
     recent_window_s: float = 2.0
-    #: Injection: how fast the robot may move (widens the annuli of older ranges).
+    #: How fast the robot may move: widens the annuli of older ranges (injection) and, in a
+    #: run without odometry, is the random walk the particles take between updates (std
+    #: ``motion_m_per_s * dt`` per axis, heading ``NO_ODOMETRY_TURN_RAD_PER_S * dt``).
     motion_m_per_s: float = 0.5
     #: Odometry-only estimates through range gaps at this rate (None: only at updates).
     rate_hz: float | None = None
@@ -200,6 +202,8 @@ _Item = tuple[str, Any, Any]
 #: into pieces, so the first-order covariance stays good through long range gaps.
 MOTION_PIECE_M = 1.0
 MOTION_PIECE_RAD = 0.5
+#: Heading random walk between updates of a run without odometry (rad per second).
+NO_ODOMETRY_TURN_RAD_PER_S = 1.0
 
 
 class PendingMotion:
@@ -300,6 +304,8 @@ class Localizer:
         self._calibration = deployment.calibration
         #: Time of the last estimate handed out (rate_hz coasting starts after it).
         self.last_output_s = -math.inf
+        #: Time of the last update (for the random walk of a run without odometry).
+        self._last_update_s: float | None = None
 
     # ------------------------------------------------------------------ input
     def feed(self, event: Event) -> PoseEstimate | None:
@@ -425,6 +431,7 @@ class Localizer:
                 # The particles now sit where the ranges were taken: skip this batch's motion.
                 items = [item for item in items if item[0] != "odometry"]
         pf = self.filter
+        self._random_walk(items)
         for kind, first, second in items:
             if kind == "odometry":
                 pf.predict(first, second)
@@ -454,6 +461,21 @@ class Localizer:
         if estimate.multimodal:
             self.stats.multimodal_updates += 1
         return estimate
+
+    def _random_walk(self, items: list[_Item]) -> None:
+        """Without any odometry the particles would never move: let them diffuse at the
+        speed the robot may have (a constant-position model with process noise), so that
+        the ranges, not injection, move the set. Nothing happens once odometry arrives."""
+        previous = self._last_update_s
+        self._last_update_s = self._batch_t_s
+        if self.stats.odometry_used or previous is None:
+            return
+        dt_s = self._batch_t_s - previous
+        if not dt_s > 0.0 or any(item[0] == "odometry" for item in items):
+            return
+        step_m = self.options.motion_m_per_s * dt_s
+        turn_rad = NO_ODOMETRY_TURN_RAD_PER_S * dt_s
+        self.filter.predict((0.0, 0.0, 0.0), np.diag([step_m**2, step_m**2, turn_rad**2]))
 
     def _dead_indices(self) -> set[int]:
         lookup = self._index
