@@ -494,7 +494,7 @@ def main(argv: list[str] | None = None) -> None:
             lines.append(
                 f"- {dataset}, {ours}: RMSE / iSAM2 {rmse / isam2:.2f}, max / RMSE "
                 f"{worst / rmse:.1f} (RMSE over {len(each)} runs {min(each):.3f}-"
-                f"{max(each):.3f} m){'' if holds else ' — goal not met'}"
+                f"{max(each):.3f} m) — goal {'met' if holds else 'not met'}"
             )
     if not speeds:
         results.parent.mkdir(parents=True, exist_ok=True)

@@ -19,7 +19,9 @@ range (the geometric mean over an update's ranges, the averages' rates applied p
 that it does not depend on how many beacons an update holds, and each range's likelihood is
 taken relative to the peak of its Gaussian, 1 / (sqrt(2 pi) sigma), so that a long range with
 a wide sigma and a short precise one count alike: a well-tracked robot has an average near
-exp(-1/2) whatever it ranges to.
+exp(-1/2) whatever it ranges to. The averages alone fire on noise when each update holds one
+range (a radio source), so injection also needs the belief to be lost (:meth:`lost`): enough
+recent updates whose ranges it explained no better than an outlier, from two beacons or more.
 
 Self-calibration (``calibrate``): one Gaussian estimate of the range calibration theta =
 (scale, offset of every beacon), measured = scale * d + offset_b + noise with d the
