@@ -169,8 +169,10 @@ static void maybe_start_tx(nrf24_t* r) {
     fprintf(r->log, "tx %.3f ", (double)now(r) / SIM_CYCLES_PER_US);
     for (int i = 0; i < r->on_air.len; ++i) fprintf(r->log, "%02x", r->on_air.data[i]);
     const int expects_ack = (r->reg[REG_EN_AA][0] & 0x01) && !r->on_air.no_ack;
-    fprintf(r->log, " %s %s\n", expects_ack ? "ack_expected" : "no_ack",
+    fprintf(r->log, " %s %s ", expects_ack ? "ack_expected" : "no_ack",
             r->on_air.noack_command ? "W_TX_PAYLOAD_NOACK" : "W_TX_PAYLOAD");
+    for (const char* c = r->name; *c; ++c) fputc(*c == ' ' ? '_' : *c, r->log);
+    fputc('\n', r->log);
   }
   start_packet(r, now(r) + SETTLE_US * SIM_CYCLES_PER_US);
 }

@@ -56,7 +56,7 @@ typedef struct nrf24 {
   unsigned long tx_packets, rx_packets, rx_lost, rx_crc_mismatch, refused_channel;
   int warned_channel;
   int epoch; /* bumped at power-on: events queued before are ignored */
-  FILE* log; /* optional: "tx <t_us> <hex> no_ack|ack_expected <command>" lines */
+  FILE* log; /* optional: "tx <t_us> <hex> no_ack|ack_expected <command> <board>" lines */
 } nrf24_t;
 
 typedef struct nrf24_air {

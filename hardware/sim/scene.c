@@ -128,6 +128,8 @@ static int visit_beacon(reader_t* r, const char* key, yaml_node_t* value, const 
     b->latency_trim_us = (int)trim;
     return 0;
   }
+  if (strcmp(key, "avcc_v") == 0) return number(r, value, field, 1.8, 5.5, &b->avcc_v);
+  if (strcmp(key, "supply_v") == 0) return number(r, value, field, 0, 16, &b->supply_v);
   if (strcmp(key, "blocked") == 0) return intervals(r, value, field, &b->blocked, &b->n_blocked);
   return intervals(r, value, field, &b->nlos, &b->n_nlos);
 }
@@ -152,6 +154,21 @@ static int visit_noise(reader_t* r, const char* key, yaml_node_t* value, const c
     return number(r, value, field, 0, 5000, &n->trigger_delay_us);
   if (strcmp(key, "trigger_jitter_us") == 0)
     return number(r, value, field, 0, 1000, &n->trigger_jitter_us);
+  if (strcmp(key, "ring_up_us") == 0) return number(r, value, field, 0, 2000, &n->ring_up_us);
+  if (strcmp(key, "detect_range_m") == 0)
+    return number(r, value, field, 0, 100, &n->detect_range_m);
+  if (strcmp(key, "absorption_db_per_m") == 0)
+    return number(r, value, field, 0, 10, &n->absorption_db_per_m);
+  if (strcmp(key, "beam_half_angle_deg") == 0)
+    return number(r, value, field, 0, 180, &n->beam_half_angle_deg);
+  if (strcmp(key, "echo_tail_ms") == 0) return number(r, value, field, 0, 1000, &n->echo_tail_ms);
+  if (strcmp(key, "echo_tail_count") == 0) {
+    long count = 0;
+    if (integer(r, value, field, 0, 64, &count) != 0) return -1;
+    n->echo_tail_count = (int)count;
+    return 0;
+  }
+  if (strcmp(key, "echo_tail_gain") == 0) return number(r, value, field, 0, 10, &n->echo_tail_gain);
   return number(r, value, field, 0, 1000, &n->threshold_us_per_m);
 }
 
@@ -189,6 +206,21 @@ static int visit_robot(reader_t* r, const char* key, yaml_node_t* value, const c
   scene_t* s = ctx;
   if (strcmp(key, "avcc_v") == 0) return number(r, value, field, 4.0, 5.5, &s->avcc_v);
   if (strcmp(key, "power_on_s") == 0) return number(r, value, field, 0, 10, &s->robot_on_s);
+  if (strcmp(key, "height_m") == 0) return number(r, value, field, 0.01, 10, &s->robot_height_m);
+  if (strcmp(key, "cover_db") == 0) return number(r, value, field, 0, 200, &s->robot_cover_db);
+  if (strcmp(key, "transmitter") == 0) {
+    const char* text = scalar(value);
+    if (text != NULL && strcmp(text, "removed") == 0) {
+      s->robot_transmitter = TRANSMITTER_REMOVED;
+    } else if (text != NULL && strcmp(text, "covered") == 0) {
+      s->robot_transmitter = TRANSMITTER_COVERED;
+    } else if (text != NULL && strcmp(text, "fitted") == 0) {
+      s->robot_transmitter = TRANSMITTER_FITTED;
+    } else {
+      return fail(r, field, "expected removed, covered or fitted");
+    }
+    return 0;
+  }
   if (strcmp(key, "slot_us") == 0) {
     long slot = 0;
     if (integer(r, value, field, 0, 65000, &slot) != 0) return -1;
@@ -205,14 +237,18 @@ static int visit_robot(reader_t* r, const char* key, yaml_node_t* value, const c
   return 0;
 }
 
-static const char* const kBeaconKeys[] = {"id",      "x",    "y", "theta_deg", "latency_trim_us",
-                                          "blocked", "nlos", NULL};
+static const char* const kBeaconKeys[] = {
+    "id", "x", "y", "theta_deg", "latency_trim_us", "avcc_v", "supply_v", "blocked", "nlos", NULL};
 static const char* const kPoseKeys[] = {"t", "x", "y", "theta_deg", NULL};
 static const char* const kNoiseKeys[] = {
-    "jitter_us",         "nlos_extra_us",      "dropout", "radio_loss", "trigger_delay_us",
-    "trigger_jitter_us", "threshold_us_per_m", NULL};
+    "jitter_us",           "nlos_extra_us",       "dropout",
+    "radio_loss",          "trigger_delay_us",    "trigger_jitter_us",
+    "threshold_us_per_m",  "ring_up_us",          "detect_range_m",
+    "absorption_db_per_m", "beam_half_angle_deg", "echo_tail_ms",
+    "echo_tail_count",     "echo_tail_gain",      NULL};
 static const char* const kEventKeys[] = {"t", "beacon", "robot", "action", NULL};
-static const char* const kRobotKeys[] = {"avcc_v", "power_on_s", "schedule", "slot_us", NULL};
+static const char* const kRobotKeys[] = {"avcc_v",      "power_on_s", "schedule", "slot_us",
+                                         "transmitter", "height_m",   "cover_db", NULL};
 
 static int visit_top(reader_t* r, const char* key, yaml_node_t* value, const char* field,
                      void* ctx) {
@@ -247,6 +283,8 @@ static int visit_top(reader_t* r, const char* key, yaml_node_t* value, const cha
       char sub[64];
       snprintf(sub, sizeof sub, "beacons[%d]", i);
       scene_beacon_t* b = &s->beacons[i];
+      b->avcc_v = 5.0;
+      b->supply_v = 9.0;
       if (each_pair(r, item(r, value, i), sub, kBeaconKeys, visit_beacon, b) != 0) return -1;
       if (b->id == 0) return fail(r, sub, "needs an id");
       for (int j = 0; j < i; ++j)
@@ -300,6 +338,10 @@ int scene_load(const char* path, scene_t* scene) {
   scene->avcc_v = 5.0;
   scene->robot_on_s = 0.1;
   scene->echo_timeout_us = 36000.0;
+  scene->robot_height_m = 0.2;
+  scene->robot_cover_db = 10.0;
+  scene->noise.echo_tail_count = 8;
+  scene->noise.echo_tail_gain = 0.5;
   reader_t r = {.path = path};
   FILE* file = fopen(path, "rb");
   if (file == NULL) {

@@ -23,6 +23,8 @@ typedef struct {
   int id;
   double x, y, theta_deg;
   int latency_trim_us;       /* sent with the beacon's BEACON_CONFIG */
+  double avcc_v;             /* the beacon's AVCC (its ADC reference; 5 V from the regulator) */
+  double supply_v;           /* RAW, seen on A0 through the 20k/10k divider */
   scene_interval_t* blocked; /* the burst does not reach the receiver (wall, beam, coverage) */
   int n_blocked;
   scene_interval_t* nlos; /* it arrives by a longer path: + noise.nlos_extra_us */
@@ -45,13 +47,28 @@ typedef struct {
   double trigger_delay_us;   /* SRF04: TRIG falling edge to the burst (the PIC's delay) */
   double trigger_jitter_us;  /* SRF04: sigma of that delay */
   double threshold_us_per_m; /* SRF04: detection delay growing with range (weaker echo) */
+  /* Amplitudes (srf04.h): 0 = off, every sound is detected at its arrival. */
+  double ring_up_us;          /* SRF04 receiver envelope time constant */
+  double detect_range_m;      /* on-axis distance at which a beacon's burst just reaches the
+                                 threshold (0: no amplitude model) */
+  double absorption_db_per_m; /* air absorption at 40 kHz */
+  double beam_half_angle_deg; /* beacon transducer: off-axis angle of half amplitude (-6 dB) */
+  double echo_tail_ms;        /* room reverberation: decay time of the reflections */
+  int echo_tail_count;        /* reflections per burst */
+  double echo_tail_gain;      /* first reflection's amplitude relative to the direct sound */
 } scene_noise_t;
+
+typedef enum { TRANSMITTER_REMOVED, TRANSMITTER_COVERED, TRANSMITTER_FITTED } scene_transmitter_t;
 
 typedef struct {
   const char* path;
   double temperature_c;
   double avcc_v;     /* the robot's AVCC (USB-powered: 4.6-5.1 V) */
   double robot_on_s; /* the robot is powered this long after the beacons */
+  /* The robot SRF04's transmitter: desoldered (the build guide), covered with foam, or left. */
+  scene_transmitter_t robot_transmitter;
+  double robot_height_m; /* its transducers above the floor (the floor echo's path: 2 h) */
+  double robot_cover_db; /* a cover's attenuation of the leaking burst */
   double echo_timeout_us;
   int clone_radios; /* every radio is an Si24R1-style clone */
   uint64_t seed;

@@ -24,6 +24,7 @@
 #include <simavr/sim_elf.h>
 #include <simavr/sim_io.h>
 
+#include "acoustics.h"
 #include "bn_constants.h"
 #include "frames.h"
 #include "nrf24.h"
@@ -117,7 +118,7 @@ static double distance_mm(const scene_beacon_t* b, scene_pose_t pose) {
 }
 
 static void truth_line(const board_t* beacon, uint64_t burst_cycle, double arrival_s,
-                       double range_mm, const char* outcome) {
+                       double range_mm, const char* outcome, double amplitude) {
   if (g_truth == NULL) return;
   const double t = sim_cycles_to_s(burst_cycle);
   const scene_pose_t pose = scene_robot_pose(&g_scene, arrival_s > 0 ? arrival_s : t);
@@ -129,6 +130,7 @@ static void truth_line(const board_t* beacon, uint64_t burst_cycle, double arriv
           (double)(burst_cycle - g_robot->power_on_cycle) / SIM_CYCLES_PER_US, beacon->beacon->id,
           range_mm, outcome);
   if (arrival_s > 0) fprintf(g_truth, ", \"arrival_t\": %.7f", arrival_s);
+  if (isfinite(amplitude)) fprintf(g_truth, ", \"amplitude\": %.4f", amplitude);
   fprintf(g_truth, "}, \"distances_mm\": {");
   for (int i = 0; i < g_scene.n_beacons; ++i)
     fprintf(g_truth, "%s\"%d\": %.3f", i ? ", " : "", g_scene.beacons[i].id,
@@ -136,10 +138,52 @@ static void truth_line(const board_t* beacon, uint64_t burst_cycle, double arriv
   fprintf(g_truth, "}}\n");
 }
 
+typedef struct {
+  double range_m, amplitude;
+} arrival_t;
+
 static void ev_arrival(sim_event_t* event) {
-  double range_m = 0;
-  memcpy(&range_m, event->data, sizeof range_m);
-  if (g_robot->powered) srf04_hear(&g_robot->srf04, event->when, range_m);
+  arrival_t a;
+  memcpy(&a, event->data, sizeof a);
+  if (g_robot->powered) srf04_hear(&g_robot->srf04, event->when, a.range_m, a.amplitude);
+}
+
+static void schedule_arrival(uint64_t when, double range_m, double amplitude) {
+  const arrival_t a = {range_m, amplitude};
+  sim_schedule(&g_clock, when, ev_arrival, NULL, 0, &a, sizeof a);
+}
+
+/* The room's echo tail: echo_tail_count reflections of a burst that left at burst_cycle and
+ * travelled direct_us on its direct path, each later by an exponentially distributed delay
+ * (mean echo_tail_ms), with the amplitude of the on-axis direct sound times echo_tail_gain *
+ * exp(-delay / echo_tail_ms) (the reverberant field decays in time). Not blocked by what
+ * blocks the direct path; whichever sound crosses the threshold first while the receiver
+ * listens is taken (one detection per trigger), also in a later cycle. Random numbers are
+ * drawn for every reflection, whatever happens to it. */
+static void schedule_echo_tail(uint64_t burst_cycle, double direct_us) {
+  const scene_noise_t* n = &g_scene.noise;
+  if (n->echo_tail_ms <= 0) return;
+  for (int i = 0; i < n->echo_tail_count; ++i) {
+    const double u = sim_rng_uniform(&g_rng_acoustic);
+    const double extra_us = -n->echo_tail_ms * 1000.0 * log(1.0 - u);
+    const double path_us = direct_us + extra_us;
+    const double gain = n->echo_tail_gain * exp(-extra_us / (n->echo_tail_ms * 1000.0));
+    schedule_arrival(burst_cycle + (uint64_t)(path_us * SIM_CYCLES_PER_US + 0.5),
+                     path_us * g_speed_mm_per_us / 1000.0,
+                     acoustic_amplitude(n, direct_us * g_speed_mm_per_us / 1000.0, gain));
+  }
+}
+
+/* The robot's own SRF04 burst, when its transmitter was not desoldered: it echoes off the floor
+ * (path 2 h) and reaches the receiver inside the capture window, weakened by the cover. */
+static void on_robot_burst(void* ctx, uint64_t burst_cycle) {
+  (void)ctx;
+  const double path_m = 2.0 * g_scene.robot_height_m;
+  const double cover_db =
+      g_scene.robot_transmitter == TRANSMITTER_COVERED ? g_scene.robot_cover_db : 0.0;
+  const double path_us = path_m * 1000.0 / g_speed_mm_per_us;
+  schedule_arrival(burst_cycle + (uint64_t)(path_us * SIM_CYCLES_PER_US + 0.5), path_m,
+                   acoustic_amplitude(&g_scene.noise, path_m, pow(10.0, -cover_db / 20.0)));
 }
 
 /* A beacon's SRF04 sends its burst at burst_cycle: when and whether it reaches the robot's
@@ -157,12 +201,17 @@ static void on_beacon_burst(void* ctx, uint64_t burst_cycle) {
   /* Draw every random number for this burst, in a fixed order, whatever happens to it. */
   const double jitter = sim_rng_gaussian(&g_rng_acoustic);
   const double drop = sim_rng_uniform(&g_rng_acoustic);
+  schedule_echo_tail(burst_cycle, tof_us);
+  const scene_pose_t at = scene_robot_pose(&g_scene, arrival_s);
+  const double off_axis_deg = acoustic_off_axis_deg(b->x, b->y, b->theta_deg, at.x, at.y);
+  const double amplitude = acoustic_amplitude(&g_scene.noise, range_mm / 1000.0,
+                                              acoustic_beam_gain(&g_scene.noise, off_axis_deg));
   if (scene_in_intervals(b->blocked, b->n_blocked, arrival_s)) {
-    truth_line(beacon, burst_cycle, arrival_s, range_mm, "blocked");
+    truth_line(beacon, burst_cycle, arrival_s, range_mm, "blocked", amplitude);
     return;
   }
   if (drop < g_scene.noise.dropout) {
-    truth_line(beacon, burst_cycle, arrival_s, range_mm, "dropped");
+    truth_line(beacon, burst_cycle, arrival_s, range_mm, "dropped", amplitude);
     return;
   }
   double delay_us = tof_us + g_scene.noise.jitter_us * jitter;
@@ -170,9 +219,13 @@ static void on_beacon_burst(void* ctx, uint64_t burst_cycle) {
   if (nlos) delay_us += g_scene.noise.nlos_extra_us;
   if (delay_us < 0) delay_us = 0;
   const uint64_t arrival = burst_cycle + (uint64_t)(delay_us * SIM_CYCLES_PER_US + 0.5);
-  const double range_m = range_mm / 1000.0;
-  sim_schedule(&g_clock, arrival, ev_arrival, NULL, 0, &range_m, sizeof range_m);
-  truth_line(beacon, burst_cycle, sim_cycles_to_s(arrival), range_mm, nlos ? "nlos" : "direct");
+  schedule_arrival(arrival, range_mm / 1000.0, amplitude);
+  const int weak = srf04_threshold_delay_us(&g_robot->srf04, amplitude) < 0;
+  truth_line(beacon, burst_cycle, sim_cycles_to_s(arrival), range_mm,
+             weak   ? "weak"
+             : nlos ? "nlos"
+                    : "direct",
+             amplitude);
 }
 
 /* ------------------------------------------------------------------------- boards */
@@ -350,6 +403,16 @@ static void make_board(board_t* board, const char* elf, const char* mcu) {
 }
 
 static void set_analog(board_t* robot) {
+  if (robot->beacon != NULL) {
+    /* hardware/beacon/pins.h: RAW through a 20k/10k divider on A0 (PC0), read against AVCC
+     * (simavr would otherwise take 3.3 V), measured against the 1.1 V bandgap. */
+    const scene_beacon_t* b = robot->beacon;
+    robot->avr->avcc = (uint32_t)(b->avcc_v * 1000.0 + 0.5);
+    robot->avr->vcc = robot->avr->avcc;
+    avr_raise_irq(avr_io_getirq(robot->avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0),
+                  (uint32_t)(b->supply_v * 1000.0 / 3.0 + 0.5));
+    return;
+  }
   /* hardware/robot/pins.h: TMP36 on A0 (PF0), 10 mV per degree C, 500 mV at 0 C; AVCC is the
    * ADC reference, the 1.1 V bandgap is simavr's (exactly 1100 mV). */
   robot->avr->avcc = (uint32_t)(g_scene.avcc_v * 1000.0 + 0.5);
@@ -370,7 +433,7 @@ static void power(board_t* board, int on) {
     board->avr->cycle = g_clock.now;
     board->power_on_cycle = g_clock.now;
     nrf24_power_on(&board->radio);
-    if (board->is_robot) set_analog(board);
+    set_analog(board);
     if (board->beacon != NULL && board->config_acked != 1) queue_beacon_config(board);
   }
 }
@@ -388,6 +451,9 @@ static void setup_robot(board_t* robot, const options_t* opt) {
   robot->srf04.timeout_us = g_scene.echo_timeout_us;
   robot->srf04.threshold_us_per_m = g_scene.noise.threshold_us_per_m;
   robot->srf04.trigger_delay_us = g_scene.noise.trigger_delay_us;
+  robot->srf04.trigger_jitter_us = g_scene.noise.trigger_jitter_us;
+  robot->srf04.ring_up_us = g_scene.noise.ring_up_us;
+  if (g_scene.robot_transmitter != TRANSMITTER_REMOVED) robot->srf04.on_burst = on_robot_burst;
   srf04_attach(&robot->srf04, &g_clock, robot->avr, &g_rng_srf04, robot->name, 'L', 2, 'L', 1);
   avr_irq_register_notify(avr_io_getirq(robot->avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT),
                           on_robot_uart, robot);
@@ -411,6 +477,7 @@ static void setup_beacon(board_t* board, const scene_beacon_t* b, const options_
   srf04_attach(&board->srf04, &g_clock, board->avr, &g_rng_srf04, board->name, 'B', 1, 0, 0);
   avr_irq_register_notify(avr_io_getirq(board->avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT),
                           on_beacon_uart, board);
+  set_analog(board);
   board->acks = sim_frame_reader_new();
   board->config_token = (uint16_t)(0x5100 + b->id);
   queue_beacon_config(board);
@@ -633,8 +700,10 @@ int main(int argc, char** argv) {
   g_robot = &g_boards[g_n_boards++];
   setup_robot(g_robot, &opt);
   g_robot->radio.log = radio_log;
-  for (int i = 0; i < g_scene.n_beacons; ++i)
-    setup_beacon(&g_boards[g_n_boards++], &g_scene.beacons[i], &opt);
+  for (int i = 0; i < g_scene.n_beacons; ++i) {
+    setup_beacon(&g_boards[g_n_boards], &g_scene.beacons[i], &opt);
+    g_boards[g_n_boards++].radio.log = radio_log;
+  }
   for (int i = 1; i < g_n_boards; ++i) g_boards[i].powered = 1;
 
   const uint64_t robot_on = sim_s_to_cycles(g_scene.robot_on_s);
@@ -743,11 +812,12 @@ int main(int argc, char** argv) {
       const board_t* b = &g_boards[i];
       fprintf(stderr,
               "  %-10s radio tx %lu rx %lu lost %lu width-mismatch %lu refused-channel %lu | "
-              "srf04 triggers %lu ignored %lu short %lu heard %lu timeouts %lu | resets %lu\n",
+              "srf04 triggers %lu ignored %lu short %lu heard %lu timeouts %lu weak %lu | "
+              "resets %lu\n",
               b->name, b->radio.tx_packets, b->radio.rx_packets, b->radio.rx_lost,
               b->radio.rx_crc_mismatch, b->radio.refused_channel, b->srf04.triggers,
               b->srf04.ignored_triggers, b->srf04.short_triggers, b->srf04.detections,
-              b->srf04.timeouts, b->resets);
+              b->srf04.timeouts, b->srf04.weak, b->resets);
     }
   }
   return status;

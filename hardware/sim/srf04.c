@@ -1,5 +1,7 @@
 #include "srf04.h"
 
+#include <math.h>
+
 #include <simavr/avr_ioport.h>
 
 static uint64_t us_to_cycles(double us) {
@@ -30,9 +32,11 @@ static void ev_timeout(sim_event_t* event) {
   end_cycle(s);
 }
 
+/* Sound in the air is not tied to a cycle: an echo still arriving from an earlier cycle's
+ * burst is heard by the next cycle if ECHO is high by then. */
 static void ev_detect(sim_event_t* event) {
   srf04_t* s = event->target;
-  if (event->arg != s->epoch || !s->busy || s->listen_from_cycle == 0) {
+  if (!s->powered || !s->busy || s->listen_from_cycle == 0) {
     ++s->missed;
     return;
   }
@@ -69,9 +73,24 @@ static void on_trig(struct avr_irq_t* irq, uint32_t value, void* param) {
   s->trig_high = high;
 }
 
-void srf04_hear(srf04_t* s, uint64_t arrival_cycle, double range_m) {
-  const uint64_t detect = arrival_cycle + us_to_cycles(s->threshold_us_per_m * range_m);
-  sim_schedule(s->clock, detect, ev_detect, s, s->epoch, NULL, 0);
+double srf04_threshold_delay_us(const srf04_t* s, double amplitude) {
+  if (isinf(amplitude)) return 0.0;
+  if (!(amplitude >= 1.0)) return -1.0;
+  if (s->ring_up_us <= 0) return 0.0;
+  /* The envelope A (1 - exp(-t / tau)) rises only while the burst lasts. */
+  if (amplitude * (1.0 - exp(-SRF04_BURST_US / s->ring_up_us)) < 1.0) return -1.0;
+  return -s->ring_up_us * log(1.0 - 1.0 / amplitude);
+}
+
+void srf04_hear(srf04_t* s, uint64_t arrival_cycle, double range_m, double amplitude) {
+  const double crossing_us = srf04_threshold_delay_us(s, amplitude);
+  if (crossing_us < 0) {
+    ++s->weak;
+    return;
+  }
+  const uint64_t detect =
+      arrival_cycle + us_to_cycles(crossing_us + s->threshold_us_per_m * range_m);
+  sim_schedule(s->clock, detect, ev_detect, s, 0, NULL, 0);
 }
 
 void srf04_set_powered(srf04_t* s, int powered) {

@@ -1,11 +1,18 @@
 /* Devantech SRF04 model: what the boards see on TRIG and ECHO.
  *
  * A TRIG pulse of at least 10 us starts a cycle on its falling edge (shorter pulses are
- * ignored, as are triggers while a cycle runs). After the PIC's trigger-to-burst delay the
- * module sends its 8-cycle 40 kHz burst (the emitter side: a beacon's burst goes into the
- * scene's acoustics) and raises ECHO once the burst is out; ECHO falls at the first detection
- * (the receiver side: a burst arriving at the robot, after a threshold delay that grows with
- * range) or at the timeout (~36 ms) when nothing is heard. One detection per trigger.
+ * ignored, as are triggers while a cycle runs). After the PIC's trigger-to-burst delay (and
+ * its jitter) the module sends its 8-cycle 40 kHz burst (the emitter side: a beacon's burst
+ * goes into the scene's acoustics; the robot's own burst matters only when its transmitter is
+ * still fitted) and raises ECHO once the burst is out; ECHO falls at the first detection or at
+ * the timeout (~36 ms) when nothing is heard. One detection per trigger: whatever sound
+ * crosses the threshold first while ECHO is high ends the cycle.
+ *
+ * Detection: every sound reaching the receiver has a peak amplitude, in units of the
+ * comparator threshold. The receiver's envelope rises towards it as 1 - exp(-t / ring_up_us)
+ * while the burst lasts, so a weaker sound (farther, off the beacon's axis, a reflection)
+ * crosses the threshold later, and one whose envelope never reaches it is not heard at all.
+ * ring_up_us = 0 and an infinite amplitude (the ideal module) detect at the arrival itself.
  */
 #ifndef BN_SIM_SRF04_H
 #define BN_SIM_SRF04_H
@@ -28,6 +35,7 @@ typedef struct srf04 {
   avr_irq_t* echo_pin; /* NULL: ECHO not wired (a beacon) */
   int powered;
   double trigger_delay_us, trigger_jitter_us, timeout_us, threshold_us_per_m;
+  double ring_up_us; /* the receiver envelope's time constant; 0: threshold crossed at once */
 
   int trig_high;
   uint64_t trig_rise_cycle;
@@ -39,13 +47,17 @@ typedef struct srf04 {
   void (*on_burst)(void* ctx, uint64_t burst_cycle);
   void* ctx;
 
-  unsigned long triggers, short_triggers, ignored_triggers, detections, timeouts, missed;
+  unsigned long triggers, short_triggers, ignored_triggers, detections, timeouts, missed, weak;
 } srf04_t;
 
 void srf04_attach(srf04_t* s, sim_clock_t* clock, avr_t* avr, sim_rng_t* rng, const char* name,
                   char trig_port, int trig_pin, char echo_port, int echo_pin);
-/* A burst reaches the receiver at `arrival_cycle` from `range_m` away. */
-void srf04_hear(srf04_t* s, uint64_t arrival_cycle, double range_m);
+/* A sound reaches the receiver at `arrival_cycle`, `range_m` of path away, with its peak
+ * `amplitude` in units of the detection threshold (INFINITY: the ideal module). */
+void srf04_hear(srf04_t* s, uint64_t arrival_cycle, double range_m, double amplitude);
+/* How long after its arrival a sound of this amplitude crosses the threshold (us), or a
+ * negative number when it never does. */
+double srf04_threshold_delay_us(const srf04_t* s, double amplitude);
 /* The module loses power (ends any cycle) or gets it back. */
 void srf04_set_powered(srf04_t* s, int powered);
 

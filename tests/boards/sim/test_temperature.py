@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from beaconnav.protocol.radio import decode_radio
 from tests.boards.sim.simrun import run_sim, static_scene
 
 TOLERANCE_MM = 10.0
@@ -34,3 +35,32 @@ def test_that_a_3_m_range_holds_at_any_temperature_and_supply(
     assert all(abs(r["range_mm"] - 3000.0) <= TOLERANCE_MM for r in ranges), ranges
     # The firmware measured the temperature (TMP36 through the bandgap-measured AVCC).
     assert all(abs(r["temperature_cC"] - temperature_c * 100) <= 50 for r in ranges)
+
+
+def test_that_each_beacon_measures_its_supply_against_the_scene_avcc(
+    sim_binary: Path, avr_out: Path, tmp_path: Path
+) -> None:
+    """The beacon's analog side is set from the scene too (simavr would take 3.3 V for AVCC):
+    RAW = 12 V puts 4.0 V on A0 through the 20k/10k divider, above 3.3 V, read against AVCC
+    4.7 V and 5.1 V measured with the bandgap. The SYNC replies carry what each beacon
+    measured."""
+    beacons = [
+        {"id": 1, "x": 1.0, "y": 0.0, "theta_deg": 180.0, "avcc_v": 4.7, "supply_v": 12.0},
+        {"id": 2, "x": 0.0, "y": 1.0, "theta_deg": -90.0, "avcc_v": 5.1, "supply_v": 12.0},
+        {"id": 3, "x": -1.0, "y": 0.0, "theta_deg": 0.0, "avcc_v": 5.0, "supply_v": 7.5},
+    ]
+    radio_log = tmp_path / "radio.txt"
+    scene = static_scene(beacons, robot={"schedule": [1, 2, 3, 0, 0, 0, 0, 0]})
+    run_sim(sim_binary, avr_out, scene, tmp_path, 1.0, "--radio-log", str(radio_log))
+    supplies: dict[int, set[int]] = {}
+    for fields in (line.split() for line in radio_log.read_text().splitlines()):
+        if fields[0] == "tx" and fields[5].startswith("beacon"):
+            sync = decode_radio(bytes.fromhex(fields[2]))
+            assert sync.type == "SYNC"
+            supplies.setdefault(sync.fields["beacon_id"], set()).add(sync.fields["supply_mv"])
+    assert set(supplies) == {1, 2, 3}
+    for beacon_id, supply_v in ((1, 12.0), (2, 12.0), (3, 7.5)):
+        # 10-bit ADC of A0 and of the bandgap: about 1 % either way.
+        assert all(
+            abs(mv - 1000 * supply_v) <= 0.015 * 1000 * supply_v for mv in supplies[beacon_id]
+        )
