@@ -6,6 +6,8 @@
 #include <Arduino.h>
 #include <RF24.h>
 
+#include "bn_constants.h"
+
 namespace {
 
 #if defined(PROBE_PTX)
@@ -38,7 +40,7 @@ void report(const char* what, const uint8_t* address, bool multicast) {
 }  // namespace
 
 void setup() {
-  Serial.begin(115200);
+  Serial.begin(BN_LINK_HOST_BAUD);
   if (!g_radio.begin()) {
     Serial.println("begin failed");
     return;

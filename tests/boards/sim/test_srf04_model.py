@@ -16,10 +16,19 @@ from typing import Any
 import pytest
 
 from beaconnav.protocol import TimeoutReason
+from beaconnav.protocol.constants import (
+    SOUND_SPEED_0C_MM_PER_S,
+    SOUND_DEFAULT_TEMPERATURE_cC,
+    SOUND_ZERO_CELSIUS_cC,
+)
 from tests.boards.sim.simrun import SimRun, run_sim, static_scene
 
-#: c(20 C) in mm/us (the spec's constants; the firmware reads 20 C from the TMP36 here)
-SOUND_MM_PER_US = 331.3 * math.sqrt(1 + 20.0 / 273.15) / 1000.0
+#: c(T) in mm/us at the scene's temperature (the firmware reads it from the TMP36 here)
+SOUND_MM_PER_US = (
+    SOUND_SPEED_0C_MM_PER_S
+    / 1e6
+    * math.sqrt(1 + SOUND_DEFAULT_TEMPERATURE_cC / SOUND_ZERO_CELSIUS_cC)
+)
 BURST_US = 200.0  # 8 cycles of 40 kHz
 
 
