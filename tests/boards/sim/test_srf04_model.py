@@ -16,19 +16,12 @@ from typing import Any
 import pytest
 
 from beaconnav.protocol import TimeoutReason
-from beaconnav.protocol.constants import (
-    SOUND_SPEED_0C_MM_PER_S,
-    SOUND_DEFAULT_TEMPERATURE_cC,
-    SOUND_ZERO_CELSIUS_cC,
-)
+from beaconnav.protocol.constants import SOUND_DEFAULT_TEMPERATURE_cC
+from beaconnav.protocol.sound import speed_of_sound_mps
 from tests.boards.sim.simrun import SimRun, run_sim, static_scene
 
 #: c(T) in mm/us at the scene's temperature (the firmware reads it from the TMP36 here)
-SOUND_MM_PER_US = (
-    SOUND_SPEED_0C_MM_PER_S
-    / 1e6
-    * math.sqrt(1 + SOUND_DEFAULT_TEMPERATURE_cC / SOUND_ZERO_CELSIUS_cC)
-)
+SOUND_MM_PER_US = speed_of_sound_mps(SOUND_DEFAULT_TEMPERATURE_cC / 100.0) / 1000.0
 BURST_US = 200.0  # 8 cycles of 40 kHz
 
 
