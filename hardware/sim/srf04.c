@@ -52,7 +52,8 @@ static void on_trig(struct avr_irq_t* irq, uint32_t value, void* param) {
   const uint64_t now = s->avr->cycle;
   if (high && !s->trig_high) s->trig_rise_cycle = now;
   if (!high && s->trig_high && s->powered) {
-    if ((double)(now - s->trig_rise_cycle) < SRF04_MIN_TRIGGER_US * SIM_CYCLES_PER_US) {
+    if ((double)(now - s->trig_rise_cycle + SRF04_MIN_TRIGGER_TOLERANCE_CYCLES) <
+        SRF04_MIN_TRIGGER_US * SIM_CYCLES_PER_US) {
       ++s->short_triggers;
     } else if (s->busy) {
       ++s->ignored_triggers;

@@ -26,6 +26,10 @@
 /* 8 cycles of 40 kHz. */
 #define SRF04_BURST_US 200.0
 #define SRF04_MIN_TRIGGER_US 10.0
+/* simavr can end a compare-output pulse one CPU cycle early (the beacon's TRIG is 20 Timer1
+ * ticks, exactly 10 us on the chip; simavr measured 9.9375 us once when the compare ISR took its
+ * forced-fall path): one cycle short of 10 us still counts. */
+#define SRF04_MIN_TRIGGER_TOLERANCE_CYCLES 1
 
 typedef struct srf04 {
   const char* name;
