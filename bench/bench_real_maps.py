@@ -113,6 +113,7 @@ def main(argv: list[str] | None = None) -> None:
             if args.only and not any(word in label for word in args.only):
                 continue
             folder, name = MAPS / Path(stem).parent, Path(stem).name
+            paper_best: float | None = None
             runs = [*RUNS, *((r, b, e) for word, r, b, e in EXTRA if word in label)]
             for run_label, beacons, extra in runs:
                 out = Path(tmp) / f"{name}-{beacons}-{abs(hash(run_label))}.yaml"
@@ -130,6 +131,13 @@ def main(argv: list[str] | None = None) -> None:
                     else ""
                 )
                 gap = "" if m["gap"] is None else f"{100 * m['gap']:.2f} %"
+                if run_label.startswith("paper, best"):
+                    paper_best = m["utility"]
+                elif run_label.startswith("paper, exact") and paper_best is not None:
+                    # The goal: proven, or an honest gap, and never worse than the heuristic.
+                    verdict = "proven" if m["gap"] == 0 else "gap"
+                    sign = "never worse" if m["utility"] >= paper_best else "WORSE"
+                    gap += f" ({verdict}; best {paper_best:.2f}: {sign})"
                 lines.append(
                     f"| {label} | {run_label} | {c.get('grid')} / {c.get('real')} / "
                     f"{c.get('simple')} / {c.get('near')} | {c.get('poses')} / {c.get('heard')} "
