@@ -39,16 +39,18 @@ RESULTS = ROOT / "bench" / "results" / "objectives.md"
 REAL_MAPS = ROOT / "examples" / "maps"
 #: (label, folder/stem in examples/maps, beacons, simulated runs scale)
 REAL: tuple[tuple[str, str, int, int], ...] = (
-    ("Willow Garage office (laser SLAM)", "willow-garage/willow", 8, 1),
+    ("Willow Garage (laser SLAM)", "willow-garage/willow", 8, 1),
     ("TurtleBot3 world (SLAM)", "turtlebot3-world/turtlebot3_world", 8, 1),
     ("AWS small house (SLAM)", "aws-small-house/small_house", 8, 1),
     ("nav2 warehouse", "nav2-warehouse/warehouse", 8, 0),
 )
 
-#: (label, place arguments): the paper's certified optimum, the route objective, and the
-#: route objective made robust to one dead beacon (what the demo uses).
+#: (label, place arguments): the paper's certified optimum, the route objective as `place`
+#: runs it by default, with the blind-stretch constraint, and made robust to one dead beacon
+#: (what the demo uses).
 OBJECTIVES: tuple[tuple[str, list[str]], ...] = (
     ("paper (exact)", ["--objective", "paper", "--algorithm", "exact", "--time-limit", "60"]),
+    ("route (default, best)", ["--algorithm", "best"]),
     ("route, blind <= 3 m", ["--algorithm", "exact", "--max-blind-m", "3"]),
     (
         "route, blind <= 3 m, robust 1",
