@@ -6,10 +6,10 @@ second with 8 beacons at the default 50 ms slot (goal >= 18).
 1. Calibration run: one beacon, the robot standing on a taped line at CAL_DISTANCES_M in turn
    (moved between stands), the firmware at its default (unit) calibration. The offset and scale
    are fitted from the RANGE frames of each stand with host/beaconnav/calibration.py's
-   ``fit_offset_scale``, the fit ``beaconnav calibrate`` does, twice: from every sample (as
-   ``beaconnav calibrate`` does today) and from the samples within OUTLIER_MM of their stand's
-   median (a dropped direct burst makes the receiver take a room reflection: a range 0.1-0.3 m
-   long, which pulls a least-squares fit).
+   ``fit_offset_scale``, twice: from every sample, and from the samples within OUTLIER_MM of
+   their stand's median (``drop_stand_outliers``: a dropped direct burst makes the receiver take
+   a room reflection, a range 0.1-0.3 m long, which pulls a least-squares fit). The second is
+   what ``beaconnav calibrate`` does.
 2. Range run: the robust fit, rounded as the board stores it, sent to the robot as a
    CALIBRATION frame (calibration.py's fields, the firmware's default gates) on its serial port,
    8 beacons on their axes at RANGE_DISTANCES_M around it (they include the calibrated
@@ -36,12 +36,14 @@ import yaml
 
 from beaconnav.boardlink import request_fields
 from beaconnav.calibration import (
+    STAND_OUTLIER_MM,
     UNIT,
     BoardCalibration,
     CalibrationFit,
     Gates,
     RangeSample,
     calibration_fields,
+    drop_stand_outliers,
     fit_offset_scale,
 )
 from beaconnav.fileio import write_text_atomic
@@ -75,7 +77,7 @@ CAL_STAND_S = 1.6
 CAL_MOVE_S = 0.6
 SETTLE_S = 0.2  # ranges this soon after the robot stops are dropped (as beaconnav calibrate)
 RANGE_DISTANCES_M = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 5.8)
-OUTLIER_MM = 20.0
+OUTLIER_MM = STAND_OUTLIER_MM  # beaconnav calibrate's --outlier-mm default
 CALIBRATION_TOKEN = 0x5301
 RANGE_RUN_S = 10.0
 ANGLES_DEG = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0)
@@ -172,14 +174,10 @@ def calibration_run(
                 RangeSample(1000 * at[0], float(frame["tof_us"]), float(frame["range_mm"]))
             )
     plain = _stored(fit_offset_scale(samples, UNIT))
-    kept: list[RangeSample] = []
-    for d in CAL_DISTANCES_M:
-        stand = [s for s in samples if s.true_mm == 1000 * d]
-        median = float(np.median([s.range_mm for s in stand]))
-        kept += [s for s in stand if abs(s.range_mm - median) <= OUTLIER_MM]
+    kept, dropped = drop_stand_outliers(samples, OUTLIER_MM)
     robust = _stored(fit_offset_scale(kept, UNIT))
     per_stand = [sum(1 for s in samples if s.true_mm == 1000 * d) for d in CAL_DISTANCES_M]
-    return run, plain, robust, per_stand, len(samples) - len(kept)
+    return run, plain, robust, per_stand, dropped
 
 
 def _ring(distances_m: tuple[float, ...], off_axis_deg: tuple[float, ...]) -> list[dict[str, Any]]:
@@ -304,10 +302,11 @@ def main() -> None:
         f"{', '.join(f'{d:g}' for d in CAL_DISTANCES_M)} m on a taped line from one beacon "
         f"({', '.join(str(n) for n in per_stand)} RANGE frames per stand), rounded as the "
         "board stores them. The robust fit (samples more than "
-        f"{OUTLIER_MM:g} mm from their stand's median left out: {dropped} of them) is sent to "
+        f"{OUTLIER_MM:g} mm from their stand's median left out: {dropped} of them; what "
+        "`beaconnav calibrate` does, `--outlier-mm`) is sent to "
         "the simulated robot as CALIBRATION (firmware default gates) before the range and "
         "angle runs, and the errors are of what it then reports. The fit from every sample "
-        "(what `beaconnav calibrate` does now) is evaluated on the same frames "
+        "(no outlier rejection) is evaluated on the same frames for comparison "
         "(range = c * (raw tof - offset) * scale).",
         "",
         f"Machine load average {load[0]:.1f} (the figures are simulated time, not wall time).",

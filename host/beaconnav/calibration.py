@@ -86,6 +86,26 @@ def fit_offset_scale(samples: Sequence[RangeSample], used: BoardCalibration) -> 
     )
 
 
+#: A sample further than this from its stand's median range is left out of the fit. An SRF04
+#: that misses the direct burst takes a room reflection instead, 0.1-0.3 m long
+#: (bench/results/srf04_model.md): one such range pulls a least-squares fit by millimetres,
+#: while the direct ranges at one stand spread by a few mm only.
+STAND_OUTLIER_MM = 20.0
+
+
+def drop_stand_outliers(
+    samples: Sequence[RangeSample], tolerance_mm: float = STAND_OUTLIER_MM
+) -> tuple[list[RangeSample], int]:
+    """The samples within tolerance_mm of their stand's median range, and how many were left
+    out. The median keeps at least half of every stand, so each distance stays in the fit."""
+    kept: list[RangeSample] = []
+    for stand_mm in sorted({s.true_mm for s in samples}):
+        stand = [s for s in samples if s.true_mm == stand_mm]
+        median_mm = float(np.median([s.range_mm for s in stand]))
+        kept += [s for s in stand if abs(s.range_mm - median_mm) <= tolerance_mm]
+    return kept, len(samples) - len(kept)
+
+
 # ---------------------------------------------------------------------------------------------
 # The procedure against a live robot board (beaconnav calibrate)
 
@@ -126,6 +146,8 @@ class CalibrationRun:
     sent: BoardCalibration  # as the board stores it (wire-rounded)
     #: per taped distance: mean range after calibration minus the distance (mm), measured again
     verify_errors_mm: tuple[float, ...]
+    #: samples left out of the fit as reflections (drop_stand_outliers)
+    outliers_dropped: int = 0
 
 
 def _collect(
@@ -171,11 +193,13 @@ def run_calibration(
     bandgap_mV: int,
     timeout_s: float,
     settle_s: float = 0.5,
+    outlier_mm: float = STAND_OUTLIER_MM,
 ) -> CalibrationRun:
     """Measure at each distance with a unit calibration, fit, store the fit on the board, and
     measure at every distance again with it. ``place_robot(d)`` returns once the robot stands
     at d (the CLI asks the person; tests move a simulated robot); ranges that arrive in the
-    settle_s after it (measured while the robot was still being moved) are dropped."""
+    settle_s after it (measured while the robot was still being moved) are dropped, and so are
+    ranges more than outlier_mm from their stand's median (reflections) before the fit."""
     if len(set(distances_mm)) < 2:
         raise BeaconnavError("give two or more different --distances-mm")
     _send(link, calibration_fields(UNIT, MEASURING_GATES, bandgap_mV), "measuring")
@@ -184,7 +208,8 @@ def run_calibration(
         place_robot(distance)
         _settle(link, settle_s)
         samples += _collect(link, beacon_id, samples_per_distance, timeout_s, distance)
-    fit = fit_offset_scale(samples, UNIT)
+    kept, dropped = drop_stand_outliers(samples, outlier_mm)
+    fit = fit_offset_scale(kept, UNIT)
     sent = BoardCalibration(
         offset_us=round(fit.offset_us * 16) / 16, scale=round(fit.scale * 65536) / 65536
     )
@@ -197,7 +222,9 @@ def run_calibration(
         errors.append(float(np.mean([s.range_mm for s in again])) - distance)
     # The user's gates go on last, so a mistake in them cannot spoil the measurement.
     _send(link, calibration_fields(sent, gates, bandgap_mV), "final")
-    return CalibrationRun(fit=fit, sent=sent, verify_errors_mm=tuple(reversed(errors)))
+    return CalibrationRun(
+        fit=fit, sent=sent, verify_errors_mm=tuple(reversed(errors)), outliers_dropped=dropped
+    )
 
 
 # ---------------------------------------------------------------------------------------------

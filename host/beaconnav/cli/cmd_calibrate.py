@@ -4,7 +4,8 @@
 
 With the robot's SRF04 at each taped distance from the beacon in turn (the command asks, Enter
 goes on), it records ranges with the calibration switched off, fits offset and scale by least
-squares (``beaconnav.calibration``), stores them on the board (CALIBRATION, ACKed after the
+squares (``beaconnav.calibration``; a range more than --outlier-mm from its distance's median is
+a room reflection and left out), stores them on the board (CALIBRATION, ACKed after the
 EEPROM save), and records at every distance again to show the error left. Nothing is stored
 when the board refuses a value, and the board keeps the calibration it had only if the very
 first request is refused: during the run it measures with none. It ends by storing the
@@ -31,13 +32,14 @@ import json
 import sys
 
 from beaconnav.calibration import (
+    STAND_OUTLIER_MM,
     BoardCalibration,
     Gates,
     calibration_fields,
     hand_over_residual,
     run_calibration,
 )
-from beaconnav.cli.argtypes import finite_float, finite_positive_float, int_in
+from beaconnav.cli.argtypes import finite_float, finite_positive_float, float_in, int_in
 from beaconnav.cli.cmd_configure import add_port_arguments, open_board
 from beaconnav.errors import BeaconnavError
 from beaconnav.fileio import check_run_files, write_text_atomic
@@ -92,6 +94,13 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         type=finite_positive_float,
         default=10.0,
         help="longest wait for the ranges at one distance (10)",
+    )
+    parser.add_argument(
+        "--outlier-mm",
+        type=float_in(1.0, 1000.0),
+        default=STAND_OUTLIER_MM,
+        help=f"leave out of the fit a range this far from its distance's median: a reflection "
+        f"taken when the direct burst was missed ({STAND_OUTLIER_MM:g})",
     )
     parser.add_argument("--json-out", help="write the fit and the verification as JSON here")
     handover = parser.add_argument_group(
@@ -161,11 +170,13 @@ def run(args: argparse.Namespace) -> int:
             gates=Gates(),
             bandgap_mV=args.bandgap_mv,
             timeout_s=args.timeout_s,
+            outlier_mm=args.outlier_mm,
         )
     report = {
         "offset_us": result.sent.offset_us,
         "scale": result.sent.scale,
         "fit_rms_mm": result.fit.rms_mm(),
+        "outliers_dropped": result.outliers_dropped,
         "verify_error_mm": dict(
             zip((str(d) for d in args.distances_mm), result.verify_errors_mm, strict=True)
         ),

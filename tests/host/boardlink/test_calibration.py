@@ -14,6 +14,7 @@ from beaconnav.calibration import (
     BoardCalibration,
     Gates,
     RangeSample,
+    drop_stand_outliers,
     fit_offset_scale,
     run_calibration,
 )
@@ -44,6 +45,20 @@ def test_that_the_fit_recovers_offset_and_scale_whatever_calibration_the_board_r
     assert fit.offset_us == pytest.approx(37.25, abs=1e-6)
     assert fit.scale == pytest.approx(1.012, rel=1e-9)
     assert fit.rms_mm() < 1e-6
+
+
+def test_that_a_room_reflection_at_one_stand_is_left_out_and_the_fit_stays_exact() -> None:
+    # Fixture: five clean ranges per stand; at the 1 m stand one range is a reflection 180 mm
+    # long (the SRF04 missed the direct burst and took an echo).
+    clean = samples_for([500] * 5 + [1000] * 5 + [2000] * 5, 37.25, 1.012, UNIT)
+    echo = RangeSample(1000, clean[5].tof_us + 180 / SPEED_MM_PER_US, clean[5].range_mm + 180)
+    samples = [*clean, echo]
+    # Test
+    kept, dropped = drop_stand_outliers(samples)
+    # Assert: only the reflection goes; with it the fit is millimetres off, without it exact.
+    assert dropped == 1 and echo not in kept and len(kept) == len(clean)
+    assert fit_offset_scale(samples, UNIT).rms_mm() > 10.0
+    assert fit_offset_scale(kept, UNIT).offset_us == pytest.approx(37.25, abs=1e-6)
 
 
 def test_that_one_distance_is_refused_because_it_cannot_separate_offset_and_scale() -> None:
