@@ -393,7 +393,7 @@ def main() -> None:
         "| target |",
         "| ---: | ---: | ---: | ---: | ---: |",
     ]
-    targets = {10_000: 500, 100_000: 50}
+    targets = {10_000: 700, 100_000: 50}  # 700: issue 10, with the robust likelihood on
     for s in speeds:
         lines.append(
             f"| {s.particles:,} | {s.updates} | {s.cpu_rate:.0f} | {s.wall_rate:.0f} "
