@@ -17,7 +17,7 @@ from beaconnav.placement.route_model import (
     route_problem,
     score_placement,
 )
-from beaconnav.placement.search.route import RouteState, route_search
+from beaconnav.placement.search.route import RouteState, dominated_poses, route_search
 from tests.host.placement.support import random_problem
 
 
@@ -176,3 +176,106 @@ def test_that_pruned_swap_keys_drop_only_moves_that_cannot_beat_the_placement(ro
         full = best_of(v_full, w_full, m_full)
         if better((v_full[full], w_full[full], m_full[full]), state.key):
             assert best_of(v_cut, w_cut, m_cut) == full
+
+
+@pytest.mark.parametrize(("robust", "max_blind_m"), [(0, None), (0, 0.5), (1, None), (1, 0.5)])
+def test_that_the_compiled_recursion_gives_the_numpy_references_keys(
+    robust: int, max_blind_m: float | None
+) -> None:
+    for seed in range(3):
+        problem, rp = rp_for(seed, n=4)
+        location = problem.candidate_location
+        conflict = np.eye(int(location.max()) + 1, dtype=bool)
+        chosen = [int(c) for c in np.flatnonzero(problem.covers.any(axis=1))[[0, 3, 7, 12]]]
+        fast = RouteState(rp, chosen, location, conflict, max_blind_m, robust)
+        slow = RouteState(rp, chosen, location, conflict, max_blind_m, robust, compiled=False)
+        assert fast.key == pytest.approx(slow.key, rel=1e-12, abs=1e-15)
+        for prune in (False, True):
+            r_fast, a_fast, keys_fast = fast.swap_moves(prune=prune)
+            r_slow, a_slow, keys_slow = slow.swap_moves(prune=prune)
+            assert r_fast.tolist() == r_slow.tolist() and a_fast.tolist() == a_slow.tolist()
+            for got, want in zip(keys_fast, keys_slow, strict=True):
+                assert np.isfinite(got).tolist() == np.isfinite(want).tolist()
+                finite = np.isfinite(want)
+                np.testing.assert_allclose(got[finite], want[finite], rtol=1e-10, atol=1e-15)
+            assert best_of(*keys_fast) == best_of(*keys_slow)
+        options_fast, adds_fast = fast.add_moves()
+        options_slow, adds_slow = slow.add_moves()
+        assert options_fast.tolist() == options_slow.tolist()
+        for got, want in zip(adds_fast, adds_slow, strict=True):
+            np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-15)
+
+
+@pytest.mark.parametrize("robust", [0, 1])
+def test_that_the_compiled_search_finds_the_numpy_searchs_placement(robust: int) -> None:
+    for seed in range(3):
+        problem, rp = rp_for(seed, n=4)
+        location = problem.candidate_location
+        conflict = np.eye(int(location.max()) + 1, dtype=bool)
+        found = [
+            route_search(
+                rp,
+                location,
+                conflict,
+                4,
+                np.random.default_rng(seed),
+                robust=robust,
+                compiled=compiled,
+            )
+            for compiled in (True, False)
+        ]
+        assert found[0][0] == found[1][0]
+        assert found[0][1] == pytest.approx(found[1][1], rel=1e-10, abs=1e-15)
+        assert found[0][2] == found[1][2]  # the same number of moves scored
+
+
+def test_that_a_heading_hearing_a_subset_of_another_at_its_point_is_dominated() -> None:
+    covers = np.zeros((6, 5), dtype=bool)
+    covers[0, [0, 1]] = True  # inside pose 1's samples
+    covers[1, [0, 1, 2]] = True
+    covers[2, [0, 1]] = True  # the same as pose 0: the first of equals stays... pose 1 wins
+    covers[3, [3]] = True  # another mounting point: not compared with the first
+    covers[4, [3]] = True  # equal to pose 3, later: dominated
+    covers[5, [0, 1, 2, 3, 4]] = False  # hears nothing: left to the caller
+    location = np.array([0, 0, 0, 1, 1, 1])
+    assert dominated_poses(covers, location).tolist() == [True, False, True, False, True, False]
+
+
+@pytest.mark.parametrize(("robust", "max_blind_m"), [(0, None), (1, None), (0, 0.5)])
+def test_that_no_move_to_a_dominated_pose_beats_the_best_other_move(
+    robust: int, max_blind_m: float | None
+) -> None:
+    dropped = 0
+    for seed in range(4):
+        problem, rp = rp_for(seed, n=4, k=60)
+        location = problem.candidate_location
+        conflict = np.eye(int(location.max()) + 1, dtype=bool)
+        dominated = dominated_poses(problem.covers, location)
+        dropped += int(dominated.sum())
+        heard = np.flatnonzero(problem.covers.any(axis=1) & ~dominated)
+        chosen = [int(c) for c in heard[[0, 3, 7, 12]]]
+        every = RouteState(rp, chosen, location, conflict, max_blind_m, robust)
+        some = RouteState(rp, chosen, location, conflict, max_blind_m, robust, movable=~dominated)
+        r_all, a_all, keys_all = every.swap_moves()
+        _, a_some, keys_some = some.swap_moves()
+        assert not dominated[a_some].any() and dominated[a_all].any()
+        best_all, best_some = best_of(*keys_all), best_of(*keys_some)
+        assert keys_some[0][best_some] == pytest.approx(keys_all[0][best_all], abs=1e-12)
+        assert keys_some[1][best_some] == pytest.approx(keys_all[1][best_all], rel=1e-9)
+        # each move to a dominated pose is no better than the same slot's move to its dominator
+        index = {(int(r), int(a)): m for m, (r, a) in enumerate(zip(r_all, a_all, strict=True))}
+        covers = problem.covers
+        for move in np.flatnonzero(dominated[a_all]):
+            r, a = int(r_all[move]), int(a_all[move])
+            at = np.flatnonzero((location == location[a]) & ~dominated)
+            over = [int(j) for j in at if not (covers[a] & ~covers[j]).any()]
+            assert over, "a dominated pose has a dominator at its point"
+            if chosen[r] in over:  # swapping the dominator out for it: no better than staying
+                other_key = every.key
+            else:
+                other = index[(r, over[0])]
+                other_key = (keys_all[0][other], keys_all[1][other], keys_all[2][other])
+            assert other_key[0] <= keys_all[0][move] + 1e-12
+            assert other_key[1] <= keys_all[1][move] * (1 + 1e-9)
+            assert other_key[2] <= keys_all[2][move] * (1 + 1e-9)
+    assert dropped > 0  # the test has teeth

@@ -39,6 +39,13 @@ from beaconnav.placement.route_model import (
     route_scores,
 )
 
+try:  # numba is a pinned dependency; a venv not yet re-installed still works, slower
+    from beaconnav.placement.search.route_kernel import add_rows, trajectories
+
+    COMPILED = True
+except ImportError:  # pragma: no cover - only before `tools/install-deps.sh` has run
+    COMPILED = False
+
 Key = tuple[float, float, float]
 ProgressFn = Callable[[float], None]
 
@@ -64,6 +71,63 @@ class _Base:
     key: Key
 
 
+def _trajectory_numpy(rp: RouteProblem, info: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Prior covariance (s, 6) and error (s,) of one placement's information (s, 3): the
+    numpy reference of :func:`.route_kernel.trajectories`."""
+    s = rp.covers.shape[1]
+    prior = np.empty((s, 6))
+    sigma = np.empty(s)
+    p = rp.initial.copy()[None, :]
+    for j in range(s):
+        if j > 0:
+            p = predict(p, rp.step_m[j], rp.heading_rad[j], rp.process[j])
+        prior[j] = p[0]
+        if np.any(info[j]):
+            y = inverse_sym3(p)
+            y[:, 0] += info[j, 0]
+            y[:, 1] += info[j, 1]
+            y[:, 3] += info[j, 2]
+            p = inverse_sym3(y)
+        sigma[j] = math.sqrt(max(float(p[0, 0] + p[0, 3]), 0.0))
+    return prior, sigma
+
+
+def dominated_poses(covers: BoolArray, location: IntArray) -> BoolArray:
+    """Poses another pose at the same mounting point makes redundant for the route objective.
+
+    Two headings at one mounting point give the same range information at every sample both
+    hear (same position, same range: ``route_problem``'s ``info`` depends on nothing else), so
+    pose ``i`` is dominated when another pose ``j`` there hears every sample ``i`` hears (and
+    more, or the same samples and ``j < i``: of equal poses the first stays). Swapping ``i``
+    for ``j`` in any placement adds information and hears no less, so it never makes the
+    error (the covariance recursion is monotone in the information), its quantile, the mean,
+    a blind stretch or any dead-beacon case worse. Only for such monotone keys: not for the
+    flip-risk term (``--flip-weight-m``), which more beacons heard can make worse.
+    Poses that hear nothing are left to the caller (they are never moved to anyway).
+    """
+    covers = np.asarray(covers, dtype=bool)
+    location = np.asarray(location, dtype=np.int64)
+    dominated = np.zeros(covers.shape[0], dtype=bool)
+    heard = np.flatnonzero(covers.any(axis=1))
+    if heard.size == 0:
+        return dominated
+    order = heard[np.argsort(location[heard], kind="stable")]
+    cuts = np.flatnonzero(np.diff(location[order])) + 1
+    for group in np.split(order, cuts):
+        if group.size < 2:
+            continue
+        sub = covers[group].astype(np.int32)
+        common = sub @ sub.T
+        size = np.diag(common)
+        subset = common == size[:, None]  # subset[i, j]: i hears nothing j does not
+        equal = subset & subset.T
+        lower = group[None, :] < group[:, None]  # lower[i, j]: j comes first
+        beaten = subset & (~equal | lower)
+        np.fill_diagonal(beaten, False)
+        dominated[group[beaten.any(axis=1)]] = True
+    return dominated
+
+
 class RouteState:
     """A placement with its cached recursion, for itself and, with ``robust`` K > 0, for
     every way of losing K of its beacons (the robust key is the worst of those: the largest
@@ -77,14 +141,20 @@ class RouteState:
         conflict: BoolArray,
         max_blind_m: float | None,
         robust: int = 0,
+        compiled: bool = True,
+        movable: BoolArray | None = None,
     ) -> None:
         self.rp = rp
+        self.compiled = bool(compiled) and COMPILED
         self.location = location
         self.conflict = conflict
         self.max_blind_m = max_blind_m
         self.robust = int(robust)
         self.chosen = [int(c) for c in chosen]
+        # The poses moves may go to: those that hear the route (or the caller's subset).
         self.useful: BoolArray = np.asarray(rp.first_heard < rp.covers.shape[1], dtype=bool)
+        if movable is not None:
+            self.useful &= np.asarray(movable, dtype=bool)
         self.evaluations = 0
         self._refresh()
 
@@ -98,20 +168,13 @@ class RouteState:
         s = rp.covers.shape[1]
         info = rp.info[idx].sum(axis=0) if idx.size else np.zeros((s, 3))
         count = rp.covers[idx].sum(axis=0) if idx.size else np.zeros(s, dtype=np.int64)
-        prior = np.empty((s, 6))
-        sigma = np.empty(s)
-        p = rp.initial.copy()[None, :]
-        for j in range(s):
-            if j > 0:
-                p = predict(p, rp.step_m[j], rp.heading_rad[j], rp.process[j])
-            prior[j] = p[0]
-            if np.any(info[j]):
-                y = inverse_sym3(p)
-                y[:, 0] += info[j, 0]
-                y[:, 1] += info[j, 1]
-                y[:, 3] += info[j, 2]
-                p = inverse_sym3(y)
-            sigma[j] = math.sqrt(max(float(p[0, 0] + p[0, 3]), 0.0))
+        if self.compiled:
+            priors, sigmas = trajectories(
+                info[None, :, :], rp.initial, rp.step_m, rp.heading_rad, rp.process
+            )
+            prior, sigma = priors[0], sigmas[0]
+        else:
+            prior, sigma = _trajectory_numpy(rp, info)
         worst, mean = route_scores(rp, sigma[None, :])
         violation = 0.0
         if self.max_blind_m is not None:
@@ -140,6 +203,86 @@ class RouteState:
         return ok
 
     def _keys(
+        self,
+        base: IntArray,
+        removed: IntArray,
+        added: IntArray,
+        first: IntArray,
+        cutoff: float | None = None,
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Keys of b rows (see :meth:`_keys_numpy`), by the compiled recursion unless
+        ``self.compiled`` is false.
+
+        A swap row (base ``g``, minus ``r``, plus ``a``) is the placement "base ``g`` without
+        ``r``" (a derived base, its recursion run once for all ``a``) plus ``a``, which
+        differs from the derived base only from ``a``'s first heard sample on; before that
+        the derived base's cached prior, error and sums stand for the row. A row whose
+        derived base already passes the cutoff before that sample is pruned without any
+        recursion (the numpy version prunes it too, having run it).
+        """
+        if not self.compiled or self.rp.quantile < 1.0:
+            # A quantile needs every e_j of a row: the numpy recursion keeps them.
+            return self._keys_numpy(base, removed, added, first, cutoff)
+        rp = self.rp
+        b = base.size
+        k, s = rp.covers.shape
+        if b == 0:
+            empty = np.zeros(0)
+            return empty, empty, empty
+        pair = base * (k + 1) + removed
+        pairs, derived = np.unique(pair, return_inverse=True)
+        pair_base, pair_removed = pairs // (k + 1), pairs % (k + 1)
+        base_info = np.stack([self.bases[int(g)].info for g in pair_base])  # (m, s, 3)
+        real = pair_removed < k
+        if real.any():
+            base_info[real] = base_info[real] - rp.info[pair_removed[real]]
+        prior = np.empty((pairs.size, s, 6))
+        sigma = np.empty((pairs.size, s))
+        for i in np.flatnonzero(~real):
+            prior[i] = self.bases[int(pair_base[i])].prior
+            sigma[i] = self.bases[int(pair_base[i])].sigma
+        if real.any():
+            prior[real], sigma[real] = trajectories(
+                base_info[real], rp.initial, rp.step_m, rp.heading_rad, rp.process
+            )
+        e = sigma * rp.weight[None, :]
+        zero = np.zeros((pairs.size, 1))
+        prefix_worst = np.concatenate([zero, np.maximum.accumulate(e, axis=1)], axis=1)
+        prefix_sum = np.concatenate([zero, np.cumsum(e * rp.length_m[None, :], axis=1)], axis=1)
+        prefix_plain = np.concatenate([zero, np.cumsum(e, axis=1)], axis=1)
+        first_heard = np.append(rp.first_heard, s)
+        worst, length_sum, plain_sum, pruned = add_rows(
+            np.ascontiguousarray(derived.reshape(-1), dtype=np.int64),
+            np.ascontiguousarray(added, dtype=np.int64),
+            np.ascontiguousarray(first_heard[added], dtype=np.int64),
+            base_info,
+            prior,
+            prefix_worst,
+            prefix_sum,
+            prefix_plain,
+            rp.info,
+            rp.step_m,
+            rp.heading_rad,
+            rp.process,
+            rp.weight,
+            rp.length_m,
+            math.inf if cutoff is None else float(cutoff),
+        )
+        total = float(rp.length_m.sum())
+        mean = length_sum / total if total > 0 else plain_sum / s
+        worst[pruned] = np.inf
+        mean[pruned] = np.inf
+        violation = np.zeros(b)
+        if self.max_blind_m is not None:
+            counts = np.stack([x.count for x in self.bases]).astype(np.int8)[base]
+            counts -= rp.covers_i8[removed]
+            counts += rp.covers_i8[added]
+            longest = longest_blind_m(counts > 0, rp.length_m)
+            violation = np.maximum(0.0, longest - self.max_blind_m)
+        self.evaluations += b
+        return violation, worst, mean
+
+    def _keys_numpy(
         self,
         base: IntArray,
         removed: IntArray,
@@ -350,27 +493,37 @@ def route_search(
     progress: ProgressFn | None = None,
     starts: list[list[int]] | None = None,
     robust: int = 0,
+    compiled: bool = True,
+    skip_dominated: bool = True,
 ) -> tuple[list[int], Key, int]:
     """(best placement, its key, move evaluations). ``starts``: placements to improve first
-    (e.g. a MILP's feasible one), before the randomised greedy starts."""
+    (e.g. a MILP's feasible one), before the randomised greedy starts. ``compiled``: the
+    recursion of :mod:`.route_kernel` (false: the numpy reference, for tests).
+    ``skip_dominated``: moves never go to a pose :func:`dominated_poses` calls redundant (the
+    key is monotone; starts given may hold such poses, the first swap scan replaces them)."""
     cfg = settings or RouteSearchSettings()
     best: list[int] = []
     best_key: Key = (math.inf, math.inf, math.inf)
     evaluations = 0
     seeds = list(starts or [])
     total = len(seeds) + cfg.max_starts
+    movable = ~dominated_poses(rp.covers, location) if skip_dominated else None
+
+    def new_state(chosen: list[int]) -> RouteState:
+        return RouteState(rp, chosen, location, conflict, max_blind_m, robust, compiled, movable)
+
     for start in range(total):
         if start < len(seeds):
-            state = RouteState(rp, seeds[start], location, conflict, max_blind_m, robust)
+            state = new_state(seeds[start])
         else:
-            state = RouteState(rp, [], location, conflict, max_blind_m, robust)
+            state = new_state([])
             greedy(state, n, rng, cfg.rcl_size)
         key = improve(state, deadline)
         evaluations += state.evaluations
         for _ in range(cfg.kicks_per_start):
             if deadline is not None and time.perf_counter() >= deadline:
                 break
-            trial = RouteState(rp, state.chosen, location, conflict, max_blind_m, robust)
+            trial = new_state(state.chosen)
             kick(trial, rng, cfg.kick_size)
             trial_key = improve(trial, deadline)
             evaluations += trial.evaluations
