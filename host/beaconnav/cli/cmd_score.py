@@ -35,12 +35,15 @@ from beaconnav.localize.score import (
     DEFAULT_PRIOR_SIGMA,
     Score,
     Truth,
-    bound_for_truth,
     parse_poses,
     parse_truth,
     read_json_lines,
+    run_bound,
     score_run,
 )
+
+#: Runs of an estimator that attains the bound, drawn for the spread of RMSE / PCRB.
+EFFICIENT_DRAWS = 300
 
 #: What runs a --runs job without --scheduler / --workers (beaconnav.engine's rule).
 ENGINE_DEFAULT = f"in-process below {LOCAL_CLUSTER_MIN_TASKS} recordings, else one per CPU"
@@ -166,7 +169,7 @@ def run(args: argparse.Namespace) -> int:
         deployment = load_deployment(args.deployment)
         from beaconnav.cli.cmd_localize import load_localizer_map
 
-        bound = bound_for_truth(
+        bound = run_bound(
             truth,
             deployment,
             load_localizer_map(args.map, deployment),
@@ -175,6 +178,7 @@ def run(args: argparse.Namespace) -> int:
             sigma0_m=args.range_sigma_m,
             sigma_per_m=args.range_sigma_per_m,
             prior_sigma=args.prior_sigma,
+            draws=EFFICIENT_DRAWS,
         )
     try:
         score = score_run(truth, estimates, bound)
@@ -206,6 +210,14 @@ def report(score: Score) -> str:
             f"PCRB (rms): {1000 * score.pcrb_rms_m:.1f} mm   RMSE / PCRB: "
             + ("n/a" if ratio is None else f"{ratio:.2f}")
         )
+    if score.efficient_ratio is not None:
+        low, median, high = score.efficient_ratio
+        lines.append(
+            f"an estimator that attains the bound would have, over this run, RMSE / PCRB "
+            f"{low:.2f}-{high:.2f} (5-95 %, median {median:.2f}; {EFFICIENT_DRAWS} draws)"
+        )
+    for note in score.bound_leaves_out:
+        lines.append(f"the bound leaves out {note}")
     if score.waypoints:
         lines.append("waypoint  t (s)     error (mm)")
         for w in score.waypoints:

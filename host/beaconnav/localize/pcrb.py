@@ -229,6 +229,41 @@ def pcrb_along_pings(
     ``initial_covariance`` may be singular (a start known exactly): every update is done in
     covariance form (a rank-one update per range).
     """
+    bounds, _errors = pcrb_and_efficient_errors(
+        truth,
+        ping_t_s,
+        ping_index,
+        ping_weight,
+        beacons,
+        odometry,
+        noise,
+        initial_covariance,
+        height_m,
+    )
+    return bounds
+
+
+def pcrb_and_efficient_errors(
+    truth: FloatArray,
+    ping_t_s: FloatArray,
+    ping_index: Sequence[int],
+    ping_weight: Sequence[float],
+    beacons: BeaconTable,
+    odometry: OdometryNoise,
+    noise: RangeNoiseModel,
+    initial_covariance: FloatArray,
+    height_m: FloatArray | None = None,
+    draws: int = 0,
+    rng: np.random.Generator | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`pcrb_along_pings`'s bounds, and ``(draws, P)`` squared position errors at each
+    ping of ``draws`` runs of an estimator that attains the bound: the Kalman filter of the
+    same problem linearised along the true path, with Gaussian noise of the same information
+    (start error ~ N(0, initial covariance), tick noise ~ N(0, V M V^T), one unit-variance
+    measurement ``sqrt(w J) g . e + v`` per ping). Each draw's errors have the bound's
+    covariance at each ping, and the correlation in time an efficient estimator's errors
+    have, so the spread of its RMSE over one run is the spread that RMSE / PCRB of a run has
+    when the estimator is as good as the bound allows."""
     times = truth[:, 0]
     unwrapped = np.unwrap(truth[:, 3])
     poses = np.column_stack((truth[:, 1], truth[:, 2], unwrapped))
@@ -252,36 +287,60 @@ def pcrb_along_pings(
         gradient = np.column_stack((dx / slant, dy / slant))
     bounds = np.empty((count, 3, 3))
     covariance = np.array(initial_covariance, dtype=np.float64)
+    generator = rng if rng is not None else np.random.default_rng(0)
+    errors = (
+        generator.standard_normal((draws, 3)) @ _root(covariance).T if draws else np.zeros((0, 3))
+    )
+    tick_roots = _root(tick_noise) if draws else tick_noise
+    squared = np.empty((draws, count))
     current = poses[0].copy()
     # Ticks first at equal times (the board's ODOMETRY goes before a ping stamped alike).
     next_tick = 1
     for k in range(count):
         t = float(ping_t_s[k])
         while next_tick < len(times) and times[next_tick] <= t:
-            covariance = _moved(covariance, current, poses[next_tick]) + tick_noise[next_tick]
+            state = _motion(current, poses[next_tick])
+            covariance = state @ covariance @ state.T + tick_noise[next_tick]
+            if draws:
+                errors = errors @ state.T + (
+                    generator.standard_normal((draws, 3)) @ tick_roots[next_tick].T
+                )
             current = poses[next_tick]
             next_tick += 1
-        covariance = _moved(covariance, current, ping_poses[k])
+        state = _motion(current, ping_poses[k])
+        covariance = state @ covariance @ state.T
+        if draws:
+            errors = errors @ state.T
         current = ping_poses[k]
         if information[k] > 0.0:
             h = np.array([gradient[k, 0], gradient[k, 1], 0.0]) * math.sqrt(information[k])
             ph = covariance @ h
-            covariance = covariance - np.outer(ph, ph) / (1.0 + float(h @ ph))
+            gain = ph / (1.0 + float(h @ ph))
+            covariance = covariance - np.outer(gain, ph)
             covariance = 0.5 * (covariance + covariance.T)
+            if draws:
+                innovation = errors @ h + generator.standard_normal(draws)
+                errors = errors - np.outer(innovation, gain)
         bounds[k] = covariance
-    return bounds
+        if draws:
+            squared[:, k] = errors[:, 0] ** 2 + errors[:, 1] ** 2
+    return bounds, squared
 
 
-def _moved(covariance: FloatArray, start: FloatArray, end: FloatArray) -> FloatArray:
-    """The covariance carried along the true path from ``start`` to ``end`` (no noise): a
-    heading error at ``start`` displaces ``end`` by its rotation about ``start``."""
+def _root(covariance: FloatArray) -> FloatArray:
+    """A square root ``L`` (``L L^T = C``) of each symmetric positive semi-definite ``C``
+    (``(3, 3)`` or stacked), singular ones included."""
+    values, vectors = np.linalg.eigh(0.5 * (covariance + np.swapaxes(covariance, -1, -2)))
+    root: FloatArray = vectors * np.sqrt(np.maximum(values, 0.0))[..., None, :]
+    return root
+
+
+def _motion(start: FloatArray, end: FloatArray) -> FloatArray:
+    """The state Jacobian of moving along the true path from ``start`` to ``end``: a heading
+    error at ``start`` displaces ``end`` by its rotation about ``start``."""
     dx = float(end[0] - start[0])
     dy = float(end[1] - start[1])
-    if dx == 0.0 and dy == 0.0:
-        return covariance
-    state = np.array([[1.0, 0.0, -dy], [0.0, 1.0, dx], [0.0, 0.0, 1.0]])
-    moved: FloatArray = state @ covariance @ state.T
-    return moved
+    return np.array([[1.0, 0.0, -dy], [0.0, 1.0, dx], [0.0, 0.0, 1.0]])
 
 
 def _tick_process_noise(poses: FloatArray, odometry: OdometryNoise) -> FloatArray:

@@ -51,7 +51,7 @@ from beaconnav.limits import check_size, is_bounded_number, loads_json
 from beaconnav.localize.coverage import BeaconTable, Visibility
 from beaconnav.localize.maps import LocalizerMap
 from beaconnav.localize.motion import OdometryNoise
-from beaconnav.localize.pcrb import RangeNoiseModel, pcrb_along_pings, position_bound_m
+from beaconnav.localize.pcrb import RangeNoiseModel, pcrb_and_efficient_errors, position_bound_m
 from beaconnav.protocol.constants import TIMING_DEFAULT_SLOT_US
 
 # The firmware's default ping slot (spec constants timing.default_slot_us, >= the SRF04 trigger
@@ -131,6 +131,9 @@ class Score:
     times_s: FloatArray = field(default_factory=lambda: np.zeros(0))
     errors_m: FloatArray = field(default_factory=lambda: np.zeros(0))
     bound_m: FloatArray | None = None
+    #: 5 %, 50 %, 95 % of RMSE / PCRB over one run of an estimator that attains the bound.
+    efficient_ratio: tuple[float, float, float] | None = None
+    bound_leaves_out: list[str] = field(default_factory=list)
 
     @property
     def error_over_pcrb(self) -> float | None:
@@ -147,6 +150,10 @@ class Score:
             "mean_m": self.mean_m,
             "pcrb_rms_m": self.pcrb_rms_m,
             "error_over_pcrb": self.error_over_pcrb,
+            "efficient_error_over_pcrb_5_50_95": (
+                None if self.efficient_ratio is None else list(self.efficient_ratio)
+            ),
+            "bound_leaves_out": self.bound_leaves_out,
             "waypoints": [
                 {"waypoint": w.waypoint, "t": w.t_s, "error_m": w.error_m} for w in self.waypoints
             ],
@@ -230,11 +237,58 @@ def bound_for_truth(
     odometry: OdometryNoise | None = None,
     prior_sigma: tuple[float, float, float] = DEFAULT_PRIOR_SIGMA,
 ) -> tuple[FloatArray, FloatArray]:
-    """(ping times, position PCRB): from the truth's pings and world header when it has them
+    """(ping times, position PCRB) of :func:`run_bound` (same arguments)."""
+    bound = run_bound(
+        truth,
+        deployment,
+        area,
+        schedule,
+        ping_period_s,
+        sigma0_m,
+        sigma_per_m,
+        odometry,
+        prior_sigma,
+    )
+    return bound.times_s, bound.bound_m
+
+
+@dataclass(frozen=True)
+class RunBound:
+    """The PCRB along one run and what it leaves out."""
+
+    times_s: FloatArray
+    #: sqrt(trace of the x-y block of the bound) at each ping.
+    bound_m: FloatArray
+    #: ``(draws, P)`` squared position errors of an estimator that attains the bound
+    #: (:func:`beaconnav.localize.pcrb.pcrb_and_efficient_errors`); ``(0, P)`` if none drawn.
+    efficient_squared_m2: FloatArray
+    #: Pings that informed the bound (heard, or modelled as heard) and the others.
+    informing_pings: int
+    other_pings: int
+    #: A floor plan was given (its walls can inform a filter that uses it).
+    with_map: bool = False
+
+
+def run_bound(
+    truth: Truth,
+    deployment: Deployment,
+    area: LocalizerMap | None = None,
+    schedule: tuple[int, ...] | None = None,
+    ping_period_s: float | None = None,
+    sigma0_m: float | None = None,
+    sigma_per_m: float | None = None,
+    odometry: OdometryNoise | None = None,
+    prior_sigma: tuple[float, float, float] = DEFAULT_PRIOR_SIGMA,
+    draws: int = 0,
+    seed: int = 0,
+) -> RunBound:
+    """The bound of one run: from the truth's pings and world header when it has them
     and neither ``schedule`` nor ``ping_period_s`` is given (noise arguments override only what
     they name); else from ``schedule`` (default: the board's, the deployment's first 8 beacons)
     at one ping per ``ping_period_s`` (default: the protocol's slot). ``prior_sigma``: how far
-    the true start may be from the estimator's (x_m, y_m, theta_deg; zeros: known exactly)."""
+    the true start may be from the estimator's (x_m, y_m, theta_deg; zeros: known exactly).
+    ``draws`` runs of an estimator that attains the bound are drawn (seeded with ``seed``)
+    for the spread of RMSE / PCRB over one run."""
     beacons = BeaconTable.from_deployment(deployment)
     index = beacons.index_of()
     world = truth.world or {}
@@ -286,7 +340,7 @@ def bound_for_truth(
             heard_p if bool(visibility.visible(i, at[k : k + 1, 0], at[k : k + 1, 1])[0]) else 0.0
             for k, i in enumerate(indices)
         ]
-    bounds = pcrb_along_pings(
+    bounds, squared = pcrb_and_efficient_errors(
         truth.poses,
         times,
         indices,
@@ -296,15 +350,28 @@ def bound_for_truth(
         noise,
         prior_covariance(prior_sigma),
         heights,
+        draws=draws,
+        rng=np.random.default_rng(seed),
     )
-    return times, position_bound_m(bounds)
+    informing = sum(1 for w in weights if w > 0.0)
+    return RunBound(
+        times,
+        position_bound_m(bounds),
+        squared,
+        informing,
+        len(weights) - informing,
+        with_map=area is not None,
+    )
 
 
 def score_run(
     truth: Truth,
     estimates: FloatArray,
-    bound: tuple[FloatArray, FloatArray] | None = None,
+    bound: tuple[FloatArray, FloatArray] | RunBound | None = None,
 ) -> Score:
+    """Errors of ``estimates`` against the truth; with ``bound`` also RMSE / PCRB (and, for a
+    :class:`RunBound` with draws, the 5-95 % range of RMSE / PCRB an estimator that attains
+    the bound has over one run, its errors taken at the same times)."""
     t0, t1 = float(truth.poses[0, 0]), float(truth.poses[-1, 0])
     inside = (estimates[:, 0] >= t0) & (estimates[:, 0] <= t1)
     used = estimates[inside]
@@ -333,8 +400,37 @@ def score_run(
         errors_m=errors,
     )
     if bound is not None:
-        bound_times, bound_m = bound
+        bound_times, bound_m = (
+            (bound.times_s, bound.bound_m) if isinstance(bound, RunBound) else bound
+        )
         at_estimates = np.interp(used[:, 0], bound_times, bound_m)
         result.bound_m = at_estimates
         result.pcrb_rms_m = float(math.sqrt(np.mean(at_estimates * at_estimates)))
+        if isinstance(bound, RunBound):
+            result.bound_leaves_out = bound_leaves_out(bound)
+            if len(bound.efficient_squared_m2) and result.pcrb_rms_m > 0.0:
+                # Each estimate's time takes the efficient errors of the latest ping before it.
+                at = np.clip(np.searchsorted(bound_times, used[:, 0], side="right") - 1, 0, None)
+                mean_square = bound.efficient_squared_m2[:, at].mean(axis=1)
+                ratios = np.sqrt(mean_square) / result.pcrb_rms_m
+                low, median, high = np.percentile(ratios, [5.0, 50.0, 95.0])
+                result.efficient_ratio = (float(low), float(median), float(high))
     return result
+
+
+def bound_leaves_out(bound: RunBound) -> list[str]:
+    """What the bound does not hold that a filter may use (none of it is smooth in the
+    position, so no Fisher information holds it; docs/localize.md, "What the bound leaves
+    out")."""
+    notes = []
+    if bound.with_map:
+        notes.append(
+            "the walls: a filter that gives particles inside walls no weight knows the robot "
+            "is in free space (no effect while the bound's spread stays far from every wall)"
+        )
+    if bound.other_pings:
+        notes.append(
+            f"the {bound.other_pings} pings that gave no range: a filter that weighs timeouts "
+            "learns the robot was outside that beam or behind a wall"
+        )
+    return notes

@@ -47,6 +47,9 @@ PRIOR = np.diag([0.05**2, 0.05**2, math.radians(5.0) ** 2])
 ROOT = Path(__file__).resolve().parents[3]
 #: The demo's route and the beacons ``make demo`` places for it (place --seed 1), beacon 3 dead.
 DEMO_ROUTE = ROOT / "examples" / "office" / "office-route.yaml"
+DEMO_MAP = ROOT / "examples" / "office" / "office.yaml"
+#: Their headings in ``make demo``'s deployment (triangles of 27.5 degrees reaching 3 m).
+DEMO_HEADINGS_DEG = [112.5, 112.5, 135.0, 202.5, 135.0, 90.0, 225.0, 22.5]
 DEMO_BEACONS = [
     (3.3, 2.2),
     (3.7, 2.2),
@@ -57,6 +60,9 @@ DEMO_BEACONS = [
     (7.9, 5.8),
     (10.1, 6.0),
 ]
+
+
+DEMO_WORLD = "make demo: office walls, triangles, docked start, outliers + NLOS + beacon 3 dead"
 
 
 @dataclass(frozen=True)
@@ -74,6 +80,8 @@ class BoundWorld:
     #: Ranges removed from the events between these times (the bench's gap worlds).
     gap_s: tuple[float, float] | None = None
     particles: int = 1000
+    #: The floor plan the world's walls come from and the filter weighs (walls, sight lines).
+    floor_plan: Path | None = None
 
 
 def _gaussian_filter(sigma_m: float, odometry: OdometryNoise) -> LocalizerConfig:
@@ -104,6 +112,18 @@ def _demo_deployment() -> Deployment:
     return Deployment(
         beacons=beacons,
         model=CoverageModel(coverage="disc", max_range_m=RANGE_CAPTURE_MAX_MM / 1000.0),
+    )
+
+
+def _demo_triangles() -> Deployment:
+    # make demo's deployment: the beams' edges and the walls decide which pings are heard.
+    beacons = [
+        Beacon(id=i + 1, x=x, y=y, theta_deg=theta)
+        for i, ((x, y), theta) in enumerate(zip(DEMO_BEACONS, DEMO_HEADINGS_DEG, strict=True))
+    ]
+    return Deployment(
+        beacons=beacons,
+        model=CoverageModel(coverage="triangle", half_angle_deg=27.5, max_range_m=3.0),
     )
 
 
@@ -150,6 +170,20 @@ def _worlds() -> dict[str, BoundWorld]:
             start_from_prior=False,
             seeds=(1, 2, 3),
         ),
+        # make demo itself: a third of the route is heard by no beacon, so a run's error is
+        # mostly a few stretches of dead reckoning (one run's RMSE / PCRB spreads 0.6-1.7):
+        # it takes many runs to pool.
+        DEMO_WORLD: (
+            BoundWorld(
+                _demo_triangles(),
+                load_world(DEMO_ROUTE, DEMO_MAP),
+                SimConfig(ranges=demo_noise),
+                _robust_filter(),
+                start_from_prior=False,
+                seeds=tuple(range(1, 13)),
+                floor_plan=DEMO_MAP,
+            )
+        ),
     }
 
 
@@ -192,8 +226,15 @@ def _pooled(
             start = start + np.random.default_rng(100 + seed).multivariate_normal(
                 np.zeros(3), PRIOR
             )
+        area = None
+        if case.floor_plan is not None:
+            from beaconnav.localize.maps import FloorPlanMap
+            from beaconnav.maps.mapio import load_map
+
+            area = FloorPlanMap(load_map(case.floor_plan))
         localizer = Localizer(
             case.deployment,
+            area=area,
             config=case.filter,
             seed=seed,
             initial_pose=(start[0], start[1], start[2]),
@@ -225,6 +266,7 @@ def test_that_a_matched_filter_does_not_beat_the_bound(name: str, tmp_path: Path
     ratio, with_prior_assumed = _pooled(
         case, tmp_path, None if case.start_from_prior else PRIOR_SIGMA
     )
+    print(f"{name}: pooled RMSE / PCRB {ratio:.3f} (other prior {with_prior_assumed:.3f})")
     assert ratio >= 0.9, f"{name}: RMSE / PCRB = {ratio:.3f}"
     if not case.start_from_prior:
         # The demo's mismatch: a bound that assumes the start was drawn from the 5 cm /
@@ -313,3 +355,45 @@ def test_that_the_bound_without_ranges_is_the_simulators_dead_reckoning_spread()
     assert np.trace(empirical[:2, :2]) == pytest.approx(np.trace(expected[:2, :2]), rel=0.2)
     assert empirical[2, 2] == pytest.approx(expected[2, 2], rel=0.2)
     assert float(position_bound_m(bounds)[-1]) > 0.0
+
+
+def test_that_the_ring_bound_is_tight_once_the_filter_has_particles_enough(
+    tmp_path: Path,
+) -> None:
+    """The ring's pooled RMSE / PCRB is about 1.9 with 1000 particles, a sample-size loss of
+    the filter (precise odometry, 2 cm ranges from 8 beacons: 1000 particles cannot hold the
+    narrow posterior), not slack in the bound: 5000 particles bring it to 1.10 (20000: 1.10)."""
+    case = _worlds()["ring, 2 cm Gaussian"]
+    case = replace(case, filter=replace(case.filter, n_particles=5000))
+    ratio, _other = _pooled(case, tmp_path)
+    assert 0.9 <= ratio <= 1.25, f"RMSE / PCRB = {ratio:.3f}"
+
+
+def test_that_the_efficient_draws_have_the_bounds_spread(tmp_path: Path) -> None:
+    """The draws of an estimator that attains the bound (score's spread of RMSE / PCRB over
+    one run) have, at each ping, the bound's mean square position error; and score_run turns
+    them into a 5-95 % range of one run's RMSE / PCRB around 1."""
+    from beaconnav.localize.score import run_bound, score_run
+
+    case = _worlds()[DEMO_WORLD]
+    run = simulate(case.deployment, case.world, replace(case.config, seed=1))
+    truth = _truth(run, tmp_path, "truth.jsonl", None)
+    bound = run_bound(truth, case.deployment, prior_sigma=(0.0, 0.0, 0.0), draws=2000, seed=5)
+    mean_square = bound.efficient_squared_m2.mean(axis=0)
+    expected = bound.bound_m**2
+    # Pooled over the run, and at the worst moment (the end of the longest unheard stretch).
+    assert float(mean_square.mean()) == pytest.approx(float(expected.mean()), rel=0.05)
+    worst = int(np.argmax(expected))
+    assert float(mean_square[worst]) == pytest.approx(float(expected[worst]), rel=0.1)
+    # A run's estimates on the ping times: its error is the efficient one of draw 0.
+    truth_xy = truth.at(bound.times_s)
+    estimates = np.column_stack(
+        (bound.times_s, truth_xy[:, 0] + np.sqrt(bound.efficient_squared_m2[0]), truth_xy[:, 1])
+    )
+    score = score_run(truth, estimates, bound)
+    assert score.efficient_ratio is not None
+    low, median, high = score.efficient_ratio
+    assert low < 1.0 < high and abs(median - 1.0) < 0.1
+    assert score.error_over_pcrb is not None and low / 2 < score.error_over_pcrb < 2 * high
+    assert any("pings that gave no range" in note for note in score.bound_leaves_out)
+    assert not any("walls" in note for note in score.bound_leaves_out)  # no --map given
