@@ -138,10 +138,27 @@ def summary_text(
     )
     ratios = [s["error_over_pcrb"] for s in scores.values() if s.get("error_over_pcrb")]
     if ratios:
+        pooled = math.sqrt(
+            sum(s["rmse_m"] ** 2 for s in scores.values())
+            / sum(s["pcrb_rms_m"] ** 2 for s in scores.values())
+        )
+        spreads = [
+            s["efficient_error_over_pcrb_5_50_95"]
+            for s in scores.values()
+            if s.get("efficient_error_over_pcrb_5_50_95")
+        ]
+        spread = (
+            f"; one run of an estimator that attains the bound would score "
+            f"{min(x[0] for x in spreads):.2f}-{max(x[2] for x in spreads):.2f} (5-95 %): a third "
+            "of the route is unheard, so a run's error is a few stretches of dead reckoning"
+            if spreads
+            else ""
+        )
         lines.append(
-            "- RMSE over the posterior Cramer-Rao bound (docked start; the filter also uses the "
-            "walls and the beams' edges, which a Fisher bound cannot hold): "
+            "- RMSE over the posterior Cramer-Rao bound (docked start): "
             + ", ".join(f"{value:.2f}" for value in sorted(ratios))
+            + f", pooled {pooled:.2f}"
+            + spread
         )
     lines.append(f"- {worst_loss_text(totals)} (re-evaluated without each beacon)")
     bound = (totals.get("route") or {}).get("predicted_error_m")

@@ -27,9 +27,27 @@ mixture (clean + NLOS + outliers, :func:`range_fisher_mixture`) for each ping th
 none for one that was lost (dropout, out of coverage, dead beacon), and the prior the start was
 really drawn from (a start known exactly is a zero covariance).
 
-Left out, since no Fisher bound can hold it: information that is not smooth in the position
-(walls of a map, the edges of the coverage shapes, timeouts). A filter that uses it may beat
-the bound near such edges.
+Left out, since no Fisher bound can hold it: information that is not smooth in the position.
+
+* Which pings are heard. The simulator hears a ping where the robot is inside the beam's
+  shape, no wall is in between and the beacon is alive, and then keeps it with probability
+  1 - dropout: p(x) = (1 - dropout) * 1[x visible], a step. The Fisher information of the
+  heard / not heard outcome, (dp/dx)(dp/dx)^T / (p (1 - p)), is zero on both sides of the edge
+  and a Dirac on it: the regularity the Van Trees inequality needs (a likelihood
+  differentiable in x) fails. Smoothing the step over a width w would give information of
+  order 1/w at the edge, so w would choose the bound; the filter's own detection model (0.95
+  where visible, 0.1 where not, on a 5 cm raster) is a step as well and not the truth's. A
+  bound that holds such likelihoods (Weiss-Weinstein, Ziv-Zakai) is not implemented.
+* Walls (particles inside them get no weight): inequality constraints. A constrained CRB is
+  the unconstrained one wherever no constraint is active; what a wall adds is the truncation
+  of a posterior whose spread reaches it. On ``make demo``'s route the nearest wall is
+  0.275 m away and the bound at most 6.6 cm (4 of its sigmas), so that is nil.
+
+Measured on ``make demo``'s world (docs/localize.md, "What the bound leaves out"): with both
+switched off in the filter the pooled RMSE / PCRB over 15 runs goes from 1.065 to 1.14, so they
+are worth some 7 % of RMSE there, and the filter does not beat the bound with them.
+:func:`pcrb_and_efficient_errors` also draws runs of an estimator that attains the bound, for
+the spread RMSE / PCRB has over one run (0.65-1.40, 5-95 %, on that world).
 The inverse ``P_k = J_k^{-1}`` bounds the error covariance of any estimator (Bayesian
 sense: averaged over the prior and the noise); ``position_bound_m`` is sqrt(trace of its
 x-y block).

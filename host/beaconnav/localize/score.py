@@ -28,11 +28,15 @@ walls say it is heard) and the noise. The prior is how far the true start may be
 estimator's start: by default the localiser's own prior around ``--initial-pose`` (5 cm, 5 cm,
 5 degrees); a start known exactly (a docked robot, as in ``make demo``) is ``(0, 0, 0)``.
 
-What the bound leaves out: information that is not smooth in the position, which no Fisher
-bound can hold. A filter that uses the map (walls) or the coverage edges (which beacons
-answered, timeouts) may beat the bound where the robot is near such an edge; where every
-scheduled beacon covers the whole route and there is no map, RMSE / PCRB >= 1 up to the
-Monte Carlo spread (``tests/host/localize/test_pcrb_bound.py``).
+What the bound leaves out (:func:`bound_leaves_out`, printed by ``score``): information that
+is not smooth in the position, which no Fisher bound can hold (:mod:`beaconnav.localize.pcrb`
+says why): the walls of a map and which pings were not heard (a timeout tells a filter the
+robot was outside that beam or behind a wall). One run's RMSE / PCRB is one draw: where much
+of a route is unheard the error is a few stretches of dead reckoning, so :func:`run_bound` also
+draws runs of an estimator that attains the bound and :func:`score_run` gives the 5-95 % range
+of RMSE / PCRB such an estimator would have over the same run. A filter whose model matches
+the data has pooled RMSE / PCRB >= 0.9 on every world of
+``tests/host/localize/test_pcrb_bound.py``, ``make demo``'s (walls, beams) included.
 """
 
 from __future__ import annotations

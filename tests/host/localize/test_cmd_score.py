@@ -86,7 +86,11 @@ def test_that_a_deployment_adds_error_over_pcrb_and_a_plot(
     scores = json.loads(report.read_text())
     assert 0.0 < scores["pcrb_rms_m"] < 0.02
     assert scores["error_over_pcrb"] == pytest.approx(scores["rmse_m"] / scores["pcrb_rms_m"])
-    assert "RMSE / PCRB" in capsys.readouterr().out
+    # The spread one run of an estimator that attains the bound would have, around 1.
+    low, median, high = scores["efficient_error_over_pcrb_5_50_95"]
+    assert 0.0 < low < median < high and low < 1.0 < high
+    out = capsys.readouterr().out
+    assert "RMSE / PCRB" in out and "an estimator that attains the bound" in out
     assert png.read_bytes()[:4] == b"\x89PNG"
 
 

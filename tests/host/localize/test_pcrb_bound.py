@@ -5,10 +5,12 @@ benchmark worlds and the demo's.
 
 What made ``make demo`` beat the bound 3x: the demo starts the robot docked, exactly where
 ``--initial-pose`` says, but the bound assumed the start was drawn from the localiser's
-5 cm / 5 degree prior (that alone doubled it); and the demo's filter also uses the walls and
-the edges of the coverage triangles, information no Fisher bound holds (the worlds here have
-every scheduled beacon covering the whole route and no map). The test of the old ring world
-passed because there the start was drawn from that prior and every beacon covered the route.
+5 cm / 5 degree prior (that alone doubled it). What was left (0.66-0.74 on its three runs) was
+not the walls and beam edges the demo's filter also uses: with both switched off the same
+three runs give 0.70-0.81; over 15 runs the pooled ratio is 1.065 with them and 1.14 without.
+Those three runs drew small errors: a third of the demo's route is unheard, so a run's RMSE is
+a few stretches of dead reckoning and one run's ratio spreads 0.60-1.66 (an estimator that
+attains the bound: 0.65-1.40). Hence many runs for the demo's world here.
 """
 
 from __future__ import annotations
