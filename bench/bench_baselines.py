@@ -374,7 +374,10 @@ def run_methods(data: Dataset, seed: int, filter_seeds: tuple[int, ...] | None =
         options = SmootherOptions(
             calibrate=not data.survey, beacon_prior_sigma_m=1.0 if data.survey else None
         )
-        result = smooth_batch(nodes, beacons, initial, options)
+        own_nodes = nodes
+        if options.calibrate:
+            own_nodes, _ = build_nodes(data.events, beacons, data.noise, data.odometry, True)
+        result = smooth_batch(own_nodes, beacons, initial, options)
         if data.survey:
             moved = np.hypot(*(result.beacons_xy - beacons.positions()).T)
             flagged = [int(beacons.ids[k]) for k in np.flatnonzero(moved > 0.3)]

@@ -154,7 +154,9 @@ def run(args: argparse.Namespace) -> int:
     with source:
         events = list(correct_ranges(stream, deployment.calibration))
     beacons = BeaconTable.from_deployment(deployment)
-    nodes, skipped = build_nodes(events, beacons, config.ranges, config.odometry)
+    nodes, skipped = build_nodes(
+        events, beacons, config.ranges, config.odometry, calibrate=args.calibrate
+    )
     if len(nodes) < 2:
         raise BeaconnavError("fewer than two range times in the run: nothing to smooth")
     times = np.array([node.t_s for node in nodes])

@@ -407,7 +407,14 @@ class ParticleFilter:
 
     def update_range(self, index: int, range_m: float, sigma_m: float | None = None) -> None:
         """Weight by one range from beacon ``index``."""
-        sigma = self.config.ranges.sigma_at(range_m) if sigma_m is None else sigma_m
+        ranges = self.config.ranges
+        if sigma_m is not None:
+            sigma = sigma_m
+        else:
+            # Self-calibration estimates the scale: its hit sigma leaves the scale error out.
+            sigma = (
+                ranges.hit_sigma_at(range_m) if self.config.calibrate else ranges.sigma_at(range_m)
+            )
         if self.config.calibrate:
             self._add_log_likelihood(self._calibrated_update(index, range_m, sigma))
         else:

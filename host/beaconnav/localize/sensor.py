@@ -3,8 +3,9 @@
 For a particle at predicted range ``r`` (3-D when the beacon's ``height_m`` and the robot's
 receiver height are known) a measured range ``z`` has the density
 
-    p(z | detected) = w_hit  * N(z; r, sigma(r)^2)    sigma(r) = sigma0_m + sigma_per_m * r
-                    + w_nlos * Exp(z - r; tail_scale_sigmas * sigma(r))   z >= r only
+    p(z | detected) = w_hit  * N(z; r, sigma(r)^2)    sigma(r) = hypot(sigma0_m + sigma_per_m * r,
+                                                                  scale_sigma * r)
+                    + w_nlos * Exp(z - r; tail_scale_sigmas * sigma_hit(r))   z >= r only
                     + w_rand * U(z; 0, z_max_m)          the floor: no range has zero weight
 
 The tail (wall echoes, multipath: always longer than the straight path) scales with sigma, so
@@ -12,6 +13,18 @@ one configuration suits ultrasound (sigma ~1 cm, echoes ~0.1-0.3 m longer) and r
 tens of metres (sigma ~0.3 m, biases of metres) alike: a bias of a few tail scales is unlikely,
 not impossible, and never collapses the particle set. Ranges beyond ``z_max_m`` are not
 weighed at all (the runner counts them as out of range).
+
+``scale_sigma`` is the range scale error of an uncalibrated sensor (0.05: ranges several
+percent long or short, as uncalibrated radio time of flight is). A scale error is not an echo:
+it makes *every* range long (or short) in proportion, and explained by the one-sided tail those
+ranges would hardly pull at all, so the filter settles where the shorter, negative residuals
+allow (metres off on the real Plaza runs). Counted as noise growing with the range, it keeps
+the ranges in the Gaussian core, where they pull in proportion to their residual.
+Self-calibration estimates the scale instead (:meth:`RangeNoise.hit_sigma_at`: the sigma
+without it, ``sigma_hit(r) = sigma0_m + sigma_per_m * r``). The tail's scale is always taken
+from ``sigma_hit``: an echo's excess path does not grow with a calibration error, and a tail
+widened with the scale error would be so flat that the long ranges of a larger scale error
+than ``scale_sigma`` allows hide in it again.
 
 and a detection happens with probability ``p_detect_visible`` where the beacon is visible from
 the particle (coverage model, walls) and ``p_detect_hidden`` where it is not. So
@@ -49,12 +62,22 @@ class RangeNoise:
     z_max_m: float = RANGE_CAPTURE_MAX_MM / 1000.0
     p_detect_visible: float = 0.95
     p_detect_hidden: float = 0.1
+    #: 1-sigma range scale error (a fraction) that nothing estimates: noise in quadrature.
+    scale_sigma: float = 0.0
 
     def sigma(self, range_m: FloatArray) -> FloatArray:
         sigma: FloatArray = self.sigma0_m + self.sigma_per_m * range_m
+        if self.scale_sigma > 0.0:
+            sigma = np.hypot(sigma, self.scale_sigma * range_m)
         return sigma
 
     def sigma_at(self, range_m: float) -> float:
+        """sigma(range_m) with the scale error (a filter or smoother that does not estimate
+        the scale)."""
+        return max(math.hypot(self.hit_sigma_at(range_m), self.scale_sigma * range_m), 1e-6)
+
+    def hit_sigma_at(self, range_m: float) -> float:
+        """sigma(range_m) without the scale error (one that estimates the scale)."""
         return max(self.sigma0_m + self.sigma_per_m * range_m, 1e-6)
 
     def outlier_density(self) -> float:
@@ -67,13 +90,14 @@ def range_log_likelihood(
     measured_m: float, predicted_m: FloatArray, visible: BoolArray, noise: RangeNoise
 ) -> FloatArray:
     """log p(range measured_m | particle) for every particle."""
-    sigma = np.maximum(noise.sigma0_m + noise.sigma_per_m * predicted_m, 1e-6)
+    sigma = np.maximum(noise.sigma(predicted_m), 1e-6)
     residual = measured_m - predicted_m
     z = residual / sigma
     density = (noise.w_hit / _SQRT_2PI) * np.exp(-0.5 * z * z) / sigma
     if noise.w_nlos > 0.0:
         # Only positive residuals; clipping at 0 keeps exp() from overflowing on the others.
-        scale = noise.tail_scale_sigmas * sigma
+        hit_sigma = np.maximum(noise.sigma0_m + noise.sigma_per_m * predicted_m, 1e-6)
+        scale = noise.tail_scale_sigmas * hit_sigma
         tail = np.exp(-np.maximum(residual, 0.0) / scale)
         density += (noise.w_nlos / scale) * tail * (residual >= 0.0)
     floor = noise.w_rand / noise.z_max_m if 0.0 <= measured_m <= noise.z_max_m else 1e-12
@@ -106,23 +130,26 @@ class RangeLikelihoodTable:
     values (the outlier floor: the Gaussian is e^-50 down at -10 sigma, the tail e^-15 down
     at +15 scales). A range's own sigma (``sigma_m``) replaces the model's.
 
-    The tail's scale is taken at sigma(z) too (not sigma(r)), for the same reason.
+    The tail's scale is taken at sigma_hit(z) too (not sigma_hit(r)), for the same reason; a
+    range's own sigma sets it as well.
     """
 
     def __init__(self, noise: RangeNoise, steps_per_sigma: int = 32) -> None:
         self.noise = noise
         self.steps_per_sigma = steps_per_sigma
-        self._cache: dict[int, tuple[FloatArray, float, float]] = {}
+        self._cache: dict[tuple[int, int], tuple[FloatArray, float, float]] = {}
 
-    def _table(self, sigma_m: float) -> tuple[FloatArray, float, float]:
-        key = round(math.log(sigma_m) / math.log(1.01))
+    def _table(self, sigma_m: float, tail_sigmas: float) -> tuple[FloatArray, float, float]:
+        """The table for sigma_m (quantised to 1 %) and a tail of tail_sigmas of it (to 0.1 %
+        of a sigma)."""
+        key = (round(math.log(sigma_m) / math.log(1.01)), round(1000.0 * tail_sigmas))
         cached = self._cache.get(key)
         if cached is not None:
             return cached
-        sigma = 1.01**key
+        sigma = 1.01 ** key[0]
         step = sigma / self.steps_per_sigma
         low = -10.0 * sigma
-        tail_scale = self.noise.tail_scale_sigmas * sigma
+        tail_scale = key[1] / 1000.0 * sigma
         high = 10.0 * sigma + (15.0 * tail_scale if self.noise.w_nlos > 0 else 0)
         residuals = low + step * np.arange(math.ceil((high - low) / step) + 1)
         noise = self.noise
@@ -152,8 +179,12 @@ class RangeLikelihoodTable:
         noise = self.noise
         if not 0.0 <= measured_m <= noise.z_max_m:
             return np.full(len(predicted_m), math.log(1e-12))
-        sigma = noise.sigma_at(measured_m) if sigma_m is None else max(sigma_m, 1e-6)
-        table, low, inv_step = self._table(sigma)
+        if sigma_m is None:
+            sigma = noise.sigma_at(measured_m)
+            hit_sigma = noise.hit_sigma_at(measured_m)
+        else:
+            sigma = hit_sigma = max(sigma_m, 1e-6)
+        table, low, inv_step = self._table(sigma, noise.tail_scale_sigmas * hit_sigma / sigma)
         # index = (z - r - low) / step + 0.5, truncated, clamped to the table's ends by take
         # (numpy 2: clipping in take is cheaper than clamping the floats first; truncation
         # toward zero of an index in (-1, 0) gives 0 either way, as does the clip below it).

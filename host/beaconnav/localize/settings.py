@@ -65,6 +65,13 @@ PARAMETERS: tuple[Parameter, ...] = (
     # Range noise model.
     P("ranges", "sigma0_m", "m", "range noise sigma at 0 m", minimum=0.0),
     P("ranges", "sigma_per_m", "m/m", "growth of sigma per metre of range", minimum=0.0),
+    P(
+        "ranges",
+        "scale_sigma",
+        "1",
+        "range scale error (1 sigma, 0.03 = 3 %) counted as noise unless calibrating",
+        minimum=0.0,
+    ),
     P("ranges", "w_hit", "1", "mixture weight of the Gaussian (hit) part", minimum=0.0),
     P("ranges", "w_nlos", "1", "weight of the long tail (echoes, NLOS, multipath)", minimum=0.0),
     P("ranges", "tail_scale_sigmas", "sigma", "scale of the long tail, in sigmas", minimum=0.0),
@@ -202,11 +209,15 @@ PRESETS: dict[str, Nested] = {
         },
     },
     # Radio ranging at tens of metres (e.g. narrow-band time of flight): ~0.5 m and more,
-    # metre-scale biases, heard through walls.
+    # metre-scale biases, heard through walls. Uncalibrated, its ranges run several percent
+    # long or short (the real Plaza runs: 7 %): a 5 % scale sigma keeps such ranges in the
+    # Gaussian core, where they pull as a Huber kernel would (self-calibration estimates the
+    # scale instead and leaves it out).
     "radio": {
         "ranges": {
             "sigma0_m": 0.5,
             "sigma_per_m": 0.01,
+            "scale_sigma": 0.05,
             "w_hit": 0.8,
             "w_nlos": 0.14,
             "tail_scale_sigmas": 10.0,

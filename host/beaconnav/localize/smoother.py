@@ -90,9 +90,17 @@ class SmoothResult:
 
 
 def build_nodes(
-    events: Iterable[Event], beacons: BeaconTable, noise: RangeNoise, odometry: OdometryNoise
+    events: Iterable[Event],
+    beacons: BeaconTable,
+    noise: RangeNoise,
+    odometry: OdometryNoise,
+    calibrate: bool = False,
 ) -> tuple[list[Node], int]:
-    """Nodes at range times with the odometry between them; returns (nodes, ranges skipped)."""
+    """Nodes at range times with the odometry between them; returns (nodes, ranges skipped).
+
+    With ``calibrate`` (the smoother estimates the scale) the ranges' sigma leaves the noise
+    model's scale error out (:meth:`RangeNoise.hit_sigma_at`)."""
+    sigma_at = noise.hit_sigma_at if calibrate else noise.sigma_at
     index = beacons.index_of()
     nodes: list[Node] = []
     pending: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -134,7 +142,7 @@ def build_nodes(
                 continue
             if current_t is not None and event.t_s > current_t:
                 close()
-            sigma = event.sigma_m if event.sigma_m is not None else noise.sigma_at(event.range_m)
+            sigma = event.sigma_m if event.sigma_m is not None else sigma_at(event.range_m)
             current.append((where, event.range_m, sigma))
             current_t = event.t_s
     close()

@@ -37,11 +37,13 @@ def _run(loops: int, seed: int = 1) -> WorldRun:
     )
 
 
-def _track(run: WorldRun, events: list[Event], calibrate: bool) -> tuple[Localizer, float]:
+def _track(
+    run: WorldRun, events: list[Event], calibrate: bool, scale_sigma: float = 0.0
+) -> tuple[Localizer, float]:
     config = LocalizerConfig(
         n_particles=1000,
         calibrate=calibrate,
-        ranges=RangeNoise(sigma0_m=0.01, sigma_per_m=0.0, z_max_m=10.0),
+        ranges=RangeNoise(sigma0_m=0.01, sigma_per_m=0.0, z_max_m=10.0, scale_sigma=scale_sigma),
         odometry=GOOD_ODOMETRY,
     )
     start = run.poses_at([0.0])[0]
@@ -120,3 +122,16 @@ def test_that_a_written_calibration_is_applied_once_by_the_next_run(tmp_path: Pa
     residual, _cov = again.filter.calibration_estimate()
     assert abs(residual[0] - 1.0) < 0.005
     assert float(np.max(np.abs(residual[1:]))) < 0.02
+
+
+def test_that_the_scale_error_is_noise_only_for_a_filter_that_does_not_estimate_it() -> None:
+    # One owner per correction: with self-calibration the scale is a state, so the noise
+    # model's scale_sigma must not widen its ranges too; without, it must.
+    run = _run(loops=1)
+    events = list(distort_ranges(run.events(), SEVEN_PERCENT_LONG))
+    _a, calibrated = _track(run, events, calibrate=True)
+    _b, calibrated_with_scale = _track(run, events, calibrate=True, scale_sigma=0.05)
+    assert calibrated_with_scale == calibrated
+    _c, plain = _track(run, events, calibrate=False)
+    _d, plain_with_scale = _track(run, events, calibrate=False, scale_sigma=0.05)
+    assert plain_with_scale != plain
