@@ -22,6 +22,8 @@ a wide sigma and a short precise one count alike: a well-tracked robot has an av
 exp(-1/2) whatever it ranges to. The averages alone fire on noise when each update holds one
 range (a radio source), so injection also needs the belief to be lost (:meth:`lost`): enough
 recent updates whose ranges it explained no better than an outlier, from two beacons or more.
+Both averages start at 0 and are bias-corrected (divided by the weight gathered so far), so
+neither depends on how well the start was known.
 
 Self-calibration (``calibrate``): one Gaussian estimate of the range calibration theta =
 (scale, offset of every beacon), measured = scale * d + offset_b + noise with d the
@@ -212,6 +214,10 @@ class ParticleFilter:
         self._uniform: dict[int, float | None] = {}
         self.w_slow = 0.0
         self.w_fast = 0.0
+        #: The averages before bias correction, and the ranges they have seen.
+        self._w_slow_raw = 0.0
+        self._w_fast_raw = 0.0
+        self._ranges_averaged = 0
         self._batch_ranges = 0
         self._batch_miss_evidence = 0.0
         self._batch_log_sigma = 0.0
@@ -255,6 +261,9 @@ class ParticleFilter:
         self._moved()
         self.w_slow = 0.0
         self.w_fast = 0.0
+        self._w_slow_raw = 0.0
+        self._w_fast_raw = 0.0
+        self._ranges_averaged = 0
         self._consistency.clear()
 
     def init_gaussian(self, mean: tuple[float, float, float], covariance: FloatArray) -> None:
@@ -609,13 +618,29 @@ class ParticleFilter:
         self._consistency.append((per_range < self.outlier_log_density, indices))
         relative = per_range + log_sigma / ranges + 0.5 * math.log(2.0 * math.pi)
         w_avg = math.exp(min(max(relative, -300.0), 300.0))
-        if self.w_slow <= 0.0:
-            self.w_slow = self.w_fast = w_avg
-        else:
-            slow = 1.0 - (1.0 - self.config.alpha_slow) ** ranges
-            fast = 1.0 - (1.0 - self.config.alpha_fast) ** ranges
-            self.w_slow += slow * (w_avg - self.w_slow)
-            self.w_fast += fast * (w_avg - self.w_fast)
+        # Exponential averages from 0, divided by the weight they have gathered (the
+        # bias correction): early on each is the plain mean of the updates so far, later the
+        # usual moving average. Seeded with the first update's value instead, w_slow kept
+        # that one update for 1 / alpha_slow ranges: from a start known exactly (every
+        # particle on the truth) it was above anything tracking sees later, so a burst of
+        # outliers looked like a kidnap; from a start far off it was so low that a filter
+        # holding a wrong heading could not inject.
+        self._ranges_averaged += ranges
+        self._w_slow_raw, self.w_slow = self._averaged(
+            self._w_slow_raw, self.config.alpha_slow, ranges, w_avg
+        )
+        self._w_fast_raw, self.w_fast = self._averaged(
+            self._w_fast_raw, self.config.alpha_fast, ranges, w_avg
+        )
+
+    def _averaged(self, raw: float, alpha: float, ranges: int, w_avg: float) -> tuple[float, float]:
+        """(raw, bias-corrected) average after ``ranges`` more ranges at rate ``alpha``."""
+        if alpha <= 0.0:
+            # A rate of 0: the average never moves from the first update's value.
+            value = w_avg if self._ranges_averaged == ranges else raw
+            return value, value
+        raw += (1.0 - (1.0 - alpha) ** ranges) * (w_avg - raw)
+        return raw, raw / (1.0 - (1.0 - alpha) ** self._ranges_averaged)
 
     def kld_count(self, candidates: FloatArray) -> int:
         """Particles needed for the KLD bound, counting histogram bins as samples come in.

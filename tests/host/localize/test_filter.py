@@ -159,3 +159,42 @@ def test_that_one_biased_beacon_does_not_inject_but_a_kidnap_does() -> None:
     pf = _tracked()
     assert sum(_range_update(pf, k % 4) for k in range(200)) == 0
     assert sum(_range_update(pf, k % 4, offset_m=2.0) for k in range(12)) > 0
+
+
+def _long_term_average(start: tuple[float, float], covariance: np.ndarray, seed: int) -> float:
+    """w_slow after 400 one-range updates of a static robot at (1, 1.5), with process noise."""
+    deployment = ring_deployment(
+        [(0.0, 0.0), (4.0, 0.0), (4.0, 2.8), (0.0, 2.8)],
+        centre=(2.0, 0.0),
+        coverage="disc",
+        max_range_m=8.0,
+    )
+    settings = LocalizerConfig(n_particles=2000, ranges=RangeNoise(sigma0_m=0.01, sigma_per_m=0.0))
+    pf = ParticleFilter(
+        BeaconTable.from_deployment(deployment), AREA, settings, np.random.default_rng(seed)
+    )
+    pf.init_gaussian((start[0], start[1], 0.0), covariance)
+    noise = np.random.default_rng(100 + seed)
+    process = np.diag([0.003**2, 0.003**2, 0.01**2])
+    for k in range(400):
+        pf.predict((0.0, 0.0, 0.0), process)
+        index = k % 4
+        true_range = math.hypot(1.0 - pf.beacons.x_m[index], 1.5 - pf.beacons.y_m[index])
+        pf.update_range(index, true_range + 0.01 * float(noise.standard_normal()))
+        pf.finish_update(0.0)
+    return pf.w_slow
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_that_the_likelihood_averages_do_not_depend_on_how_well_the_start_was_known(
+    seed: int,
+) -> None:
+    # The long-term average is what injection compares the short one with. Seeded from the
+    # first update alone, a start known exactly (every particle on the truth: the best the
+    # set ever explains a range) left it above anything tracking sees later, so every burst
+    # of outliers looked like a kidnap (injection, and the estimate dragged off); a start
+    # far off left it so low that injection could not fire for 1 / alpha_slow ranges.
+    exact = _long_term_average((1.0, 1.5), np.zeros((3, 3)), seed)
+    prior = _long_term_average((1.0, 1.5), np.diag([0.02**2, 0.02**2, 0.01]), seed)
+    off = _long_term_average((1.1, 1.4), np.diag([0.05**2, 0.05**2, 0.01]), seed)
+    assert max(exact, prior, off) < 1.05 * min(exact, prior, off)
