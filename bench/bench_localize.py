@@ -430,7 +430,9 @@ def main() -> None:
             for w in [r.worst_run()]
         ],
         f"- outliers + dead beacon: RMSE = {rough.rmse_m / clean.rmse_m:.2f} x clean "
-        f"(target <= 2), largest error {1000 * rough.max_error_m:.1f} mm (no divergence). "
+        f"(target <= 2), largest error {1000 * rough.max_error_m:.1f} mm = "
+        f"{rough.max_error_m / rough.rmse_m:.1f} x its RMSE (issue 10's no-divergence goal: "
+        f"< 3x; {'met' if rough.max_error_m < 3.0 * rough.rmse_m else 'not met'}). "
         "The bound covers the Gaussian part of the noise only, so this run is compared with "
         "the clean one, not with the bound.",
         "",
