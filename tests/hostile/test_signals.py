@@ -172,14 +172,16 @@ def test_that_a_signalled_simulate_writes_neither_output(
 
 @pytest.fixture
 def hard_placement(world: Path) -> list[str]:
-    """A placement the exact solver needs tens of seconds for (about 27 s measured)."""
+    """A placement HiGHS needs tens of seconds for: the paper objective's exact MILP (19 s of
+    CPU measured; the default route objective's search is done in about 4 s, too soon)."""
     from beaconnav.cli import main
 
     assert main(["maps", "random", "--seed", "3", "--out", str(world / "rnd"), "--cols", "24",
                  "--rows", "16"]) == 0  # fmt: skip
     return ["place", "--map", "rnd/map.yaml", "--path", "rnd/path.yaml", "--candidates",
-            "rnd/candidates.yaml", "--beacons", "8", "--algorithm", "exact", "--orientations",
-            "24", "--no-progress", "--out", "placed-new.yaml"]  # fmt: skip
+            "rnd/candidates.yaml", "--beacons", "8", "--algorithm", "exact", "--objective",
+            "paper", "--orientations", "24", "--no-progress", "--out",
+            "placed-new.yaml"]  # fmt: skip
 
 
 @pytest.mark.parametrize(("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
@@ -196,7 +198,7 @@ def test_that_an_exact_placement_stops_promptly_inside_highs(
 
     assert code == status, err
     # HiGHS stops at its next interrupt callback (milliseconds). A solve that ignored the
-    # signal would need the rest of its ~27 s of CPU, far beyond STOP_TIMEOUT_S of wall time,
+    # signal would need the rest of its ~19 s of CPU, far beyond STOP_TIMEOUT_S of wall time,
     # so _signal_and_wait would have failed.
     assert "Traceback" not in err
     assert not (world / "placed-new.yaml").exists()
