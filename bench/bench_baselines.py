@@ -82,6 +82,10 @@ class Dataset:
     odometry: OdometryNoise
     area: BoxMap
     survey: bool = False
+    #: Does the odometry fail now and then (real wheels slip)? The simulated world's odometry
+    #: is drawn from the Gaussian model alone, and the filter is told so (as it is told the
+    #: alphas): LocalizerConfig.odometry_slip_probability 0 there, the default on real runs.
+    odometry_slips: bool = True
 
 
 @dataclass
@@ -247,6 +251,7 @@ def simulated(kind: str, seed: int, scratch: Path) -> Dataset:
         odometry=SIM_ODOMETRY,
         area=BoxMap(0.0, 0.0, 4.0, 4.0),
         survey=survey,
+        odometry_slips=False,
     )
 
 
@@ -262,6 +267,8 @@ def _filter(data: Dataset, calibrate: bool, seed: int) -> tuple[np.ndarray, np.n
     config = LocalizerConfig(
         n_particles=PARTICLES, ranges=data.noise, odometry=data.odometry, calibrate=calibrate
     )
+    if not data.odometry_slips:
+        config = replace(config, odometry_slip_probability=0.0)
     localizer = Localizer(
         data.deployment,
         data.area,

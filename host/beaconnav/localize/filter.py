@@ -114,6 +114,15 @@ class LocalizerConfig:
     lateration_agree_sigmas: float = 4.0
     #: Timeouts in a row from a beacon the filter thinks is visible before they are ignored.
     dead_beacon_timeouts: int = 6
+    #: Heavy tail of the motion model: the chance that a prediction's translation (the
+    #: odometry between two updates, at most runner.MOTION_PIECE_M) is wrong, for a
+    #: particle: a wheel slipping as the robot stops, a reversal reported as forward travel.
+    #: Such a particle's translation is off by N(0, (odometry_slip_sigma x its length)^2)
+    #: along its direction of travel, so part of the set always covers an odometry failure
+    #: that the Gaussian alphas call a 20-sigma event and the ranges pull the estimate back
+    #: within seconds (bench/results/baselines.md). 0: a Gaussian motion model.
+    odometry_slip_probability: float = 0.05
+    odometry_slip_sigma: float = 1.0
     # Self-calibration (range scale and per-beacon offsets, one estimate for the set).
     calibrate: bool = False
     scale_prior_sigma: float = 0.1
@@ -126,6 +135,8 @@ class LocalizerConfig:
             )
         if self.n_particles < 1:
             raise ValueError("n_particles must be at least 1")
+        if not 0.0 <= self.odometry_slip_probability <= 1.0 or self.odometry_slip_sigma < 0.0:
+            raise ValueError("odometry_slip_probability must be in [0, 1], slip sigma >= 0")
         if self.inject_window_updates < 1 or self.inject_min_inconsistent < 0:
             raise ValueError("inject_window_updates must be >= 1, inject_min_inconsistent >= 0")
 
@@ -298,6 +309,7 @@ class ParticleFilter:
             sample_motion(self.state, increment, self.config.odometry, self.rng)
         else:
             sample_composite(self.state, increment, covariance, self.rng)
+        self._slip(increment)
         self._moved()
         everywhere = self.visibility.free_in_box(self.cell_box())
         if everywhere is True:
@@ -308,6 +320,24 @@ class ParticleFilter:
         free = self.visibility.free_cells(self.cells())
         if not free.all():
             self.log_w[~free] += self.config.occupied_log_weight
+
+    def _slip(self, increment: tuple[float, float, float]) -> None:
+        """The motion model's heavy tail (``odometry_slip_probability``): a share of the
+        particles gets a translation error of ``odometry_slip_sigma`` times the increment's
+        length along its direction of travel."""
+        trans_m = math.hypot(increment[0], increment[1])
+        probability = self.config.odometry_slip_probability
+        if probability <= 0.0 or trans_m <= 0.0:
+            return
+        count = int(self.rng.binomial(self.n, probability))
+        if count == 0:
+            return
+        chosen = self.rng.integers(0, self.n, count)  # one drawn twice slips once
+        error = self.rng.standard_normal(count)
+        error *= self.config.odometry_slip_sigma * trans_m
+        direction = self.state[2, chosen] - increment[2] + math.atan2(increment[1], increment[0])
+        self.state[0, chosen] += error * np.cos(direction)
+        self.state[1, chosen] += error * np.sin(direction)
 
     def _moved(self) -> None:
         """The particles moved (or were replaced): forget what was derived from positions."""

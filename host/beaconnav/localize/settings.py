@@ -119,6 +119,20 @@ PARAMETERS: tuple[Parameter, ...] = (
     P("filter", "mode_min_separation_m", "m", "two-mode test: separation", minimum=0.0),
     P("filter", "lateration_agree_sigmas", "sigma", "lateration fit that counts as agreeing"),
     P("filter", "dead_beacon_timeouts", "timeouts", "misses before presumed dead", "integer"),
+    P(
+        "filter",
+        "odometry_slip_probability",
+        "1",
+        "chance a prediction's translation is wrong (slip, reversal; 0: Gaussian model)",
+        minimum=0.0,
+    ),
+    P(
+        "filter",
+        "odometry_slip_sigma",
+        "m/m",
+        "error of a slipped prediction, x its length",
+        minimum=0.0,
+    ),
     P("filter", "calibrate", "", "estimate range scale and offsets with the pose", "boolean"),
     P(
         "filter",
