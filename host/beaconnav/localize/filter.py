@@ -120,13 +120,22 @@ class LocalizerConfig:
     #: Such a particle's translation is off by N(0, (odometry_slip_sigma x its length)^2)
     #: along its direction of travel, so part of the set always covers an odometry failure
     #: that the Gaussian alphas call a 20-sigma event and the ranges pull the estimate back
-    #: within seconds (bench/results/baselines.md). 0: a Gaussian motion model.
-    odometry_slip_probability: float = 0.05
+    #: within seconds. None: DEFAULT_SLIP_PROBABILITY with self-calibration, 0 without it
+    #: (uncalibrated, the odometry is what holds a range scale error off, and a looser
+    #: motion model lets it in); 0: a Gaussian motion model. bench/results/baselines.md.
+    odometry_slip_probability: float | None = None
     odometry_slip_sigma: float = 1.0
     # Self-calibration (range scale and per-beacon offsets, one estimate for the set).
     calibrate: bool = False
     scale_prior_sigma: float = 0.1
     offset_prior_sigma_m: float = 0.1
+
+    @property
+    def slip_probability(self) -> float:
+        """``odometry_slip_probability`` with None resolved."""
+        if self.odometry_slip_probability is not None:
+            return self.odometry_slip_probability
+        return DEFAULT_SLIP_PROBABILITY if self.calibrate else 0.0
 
     def __post_init__(self) -> None:
         if self.resampler not in RESAMPLERS:
@@ -135,10 +144,16 @@ class LocalizerConfig:
             )
         if self.n_particles < 1:
             raise ValueError("n_particles must be at least 1")
-        if not 0.0 <= self.odometry_slip_probability <= 1.0 or self.odometry_slip_sigma < 0.0:
+        slip = self.slip_probability
+        if not 0.0 <= slip <= 1.0 or self.odometry_slip_sigma < 0.0:
             raise ValueError("odometry_slip_probability must be in [0, 1], slip sigma >= 0")
         if self.inject_window_updates < 1 or self.inject_min_inconsistent < 0:
             raise ValueError("inject_window_updates must be >= 1, inject_min_inconsistent >= 0")
+
+
+#: odometry_slip_probability when it is None and the filter calibrates (Plaza1: max error
+#: 1.74-1.98 -> 1.31-1.36 m, RMSE 0.38 -> 0.31 m; bench/results/baselines.md).
+DEFAULT_SLIP_PROBABILITY = 0.05
 
 
 def _log_pair(if_hidden: float, if_visible: float) -> tuple[float, float]:
@@ -326,7 +341,7 @@ class ParticleFilter:
         particles gets a translation error of ``odometry_slip_sigma`` times the increment's
         length along its direction of travel."""
         trans_m = math.hypot(increment[0], increment[1])
-        probability = self.config.odometry_slip_probability
+        probability = self.config.slip_probability
         if probability <= 0.0 or trans_m <= 0.0:
             return
         count = int(self.rng.binomial(self.n, probability))

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from beaconnav.errors import BeaconnavError
-from beaconnav.localize.filter import LocalizerConfig
+from beaconnav.localize.filter import DEFAULT_SLIP_PROBABILITY, LocalizerConfig
 from beaconnav.localize.motion import OdometryNoise
 from beaconnav.localize.resample import RESAMPLERS
 from beaconnav.localize.runner import UPDATE_POLICIES, RunnerOptions
@@ -123,8 +123,11 @@ PARAMETERS: tuple[Parameter, ...] = (
         "filter",
         "odometry_slip_probability",
         "1",
-        "chance a prediction's translation is wrong (slip, reversal; 0: Gaussian model)",
-        minimum=0.0,
+        f"chance a prediction's translation slips; null: {DEFAULT_SLIP_PROBABILITY:g} if "
+        "calibrating, else 0 (Gaussian)",
+        "number",
+        True,
+        0.0,
     ),
     P(
         "filter",

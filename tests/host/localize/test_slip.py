@@ -11,7 +11,7 @@ import pytest
 from localize_helpers import ring_deployment
 
 from beaconnav.localize.coverage import BeaconTable
-from beaconnav.localize.filter import LocalizerConfig, ParticleFilter
+from beaconnav.localize.filter import DEFAULT_SLIP_PROBABILITY, LocalizerConfig, ParticleFilter
 from beaconnav.localize.maps import BoxMap
 from beaconnav.localize.motion import OdometryNoise
 from beaconnav.localize.sensor import RangeNoise
@@ -119,3 +119,12 @@ def test_that_with_slips_the_ranges_undo_an_odometry_failure_within_seconds() ->
     # 17 updates = 8.5 s); the Gaussian model's cloud (a few cm wide) is stuck where it went.
     assert max(robust[-3:]) < 0.3
     assert min(gaussian[-3:]) > 2.0 * max(robust[-3:])
+
+
+def test_that_slips_are_on_by_default_only_when_the_filter_calibrates() -> None:
+    assert LocalizerConfig().slip_probability == 0.0
+    assert LocalizerConfig(calibrate=True).slip_probability == DEFAULT_SLIP_PROBABILITY > 0.0
+    assert LocalizerConfig(odometry_slip_probability=0.02).slip_probability == 0.02
+    assert LocalizerConfig(calibrate=True, odometry_slip_probability=0.0).slip_probability == 0.0
+    with pytest.raises(ValueError, match="odometry_slip_probability"):
+        LocalizerConfig(odometry_slip_probability=1.5)
