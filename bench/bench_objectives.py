@@ -119,7 +119,8 @@ def child(argv: Sequence[str]) -> Usage:
         printed, error = stdout.read(), stderr.read().strip()
     if process.returncode != 0:
         last = error.splitlines()[-1] if error else f"exit status {process.returncode}"
-        raise RuntimeError(f"beaconnav {argv[0]}: {last}")
+        prefix = f"beaconnav {argv[0]}:"
+        raise RuntimeError(last if last.startswith(prefix) else f"{prefix} {last}")
     return Usage(usage.ru_utime + usage.ru_stime, wall_s, usage.ru_maxrss / 1024.0, printed)
 
 
@@ -392,8 +393,7 @@ def parser() -> argparse.ArgumentParser:
 #: The options `make bench` (bench/run_all.py) runs this bench with, the ones of the committed
 #: results: every route search has a (wall-clock) time limit, so the run finishes.
 MAKE_BENCH_ARGS: tuple[str, ...] = (
-    "--random-maps", "2", "--runs", "1", "--jobs", "2", "--route-time-limit", "120",
-    "--route-time-limit-on", "Willow=240", "--route-time-limit-on", "warehouse=240",
+    "--random-maps", "2", "--runs", "1", "--jobs", "2", "--route-time-limit", "600",
 )  # fmt: skip
 
 

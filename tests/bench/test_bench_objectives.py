@@ -129,7 +129,7 @@ def test_route_time_limit_goes_to_the_route_runs_only(tmp_path: Path) -> None:
 
 
 def test_child_reports_the_error_line_of_a_failed_command(tmp_path: Path) -> None:
-    with pytest.raises(RuntimeError, match=r"beaconnav evaluate: .*error"):
+    with pytest.raises(RuntimeError, match=r"^beaconnav evaluate: error: "):
         bench.child(
             [
                 "evaluate",
