@@ -15,7 +15,8 @@ its own (``os.wait4``), not the bench's or other people's. The results file is r
 after every row (a long run that is stopped keeps the rows it finished) and each row carries
 the 1-minute load average when it ended. Results: bench/results/objectives.md.
 
-    python -m bench.bench_objectives [--random-maps 2] [--runs 1] [--only WORD] [--out FILE]
+    python -m bench.bench_objectives [--random-maps 2] [--runs 1] [--jobs N] [--only WORD]
+        [--route-time-limit S] [--route-time-limit-on WORD=S] [--out FILE]
 """
 
 from __future__ import annotations
