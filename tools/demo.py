@@ -149,8 +149,9 @@ def summary_text(
         ]
         spread = (
             f"; one run of an estimator that attains the bound would score "
-            f"{min(x[0] for x in spreads):.2f}-{max(x[2] for x in spreads):.2f} (5-95 %): a third "
-            "of the route is unheard, so a run's error is a few stretches of dead reckoning"
+            f"{min(x[0] for x in spreads):.2f}-{max(x[2] for x in spreads):.2f} (5-95 %): "
+            f"{100 * fractions['0']:.0f} % of the route is unheard, so a run's error is mostly a "
+            "few stretches of dead reckoning"
             if spreads
             else ""
         )
