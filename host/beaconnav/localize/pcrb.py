@@ -40,8 +40,9 @@ Left out, since no Fisher bound can hold it: information that is not smooth in t
   bound that holds such likelihoods (Weiss-Weinstein, Ziv-Zakai) is not implemented.
 * Walls (particles inside them get no weight): inequality constraints. A constrained CRB is
   the unconstrained one wherever no constraint is active; what a wall adds is the truncation
-  of a posterior whose spread reaches it. On ``make demo``'s route the nearest wall is
-  0.275 m away and the bound at most 6.6 cm (4 of its sigmas), so that is nil.
+  of a posterior whose spread reaches it. Along ``make demo``'s run 1 no wall comes closer
+  than 9.6 of the bound's sigmas (the route's nearest wall is 0.275 m away, the bound at most
+  6.6 cm), so that is nil there; ``score --map`` prints this for each run.
 
 Measured on ``make demo``'s world (docs/localize.md, "What the bound leaves out"): with both
 switched off in the filter the pooled RMSE / PCRB over 15 runs goes from 1.065 to 1.14, so they

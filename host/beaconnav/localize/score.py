@@ -271,6 +271,10 @@ class RunBound:
     other_pings: int
     #: A floor plan was given (its walls can inform a filter that uses it).
     with_map: bool = False
+    #: With a map: the least distance from the true path to a wall over the bound there, and
+    #: where (t_s). A wall this many bound-sigmas away truncates (nearly) nothing of the
+    #: posterior, so the map adds (nearly) no information there.
+    wall_sigmas: tuple[float, float] | None = None
 
 
 def run_bound(
@@ -365,7 +369,33 @@ def run_bound(
         informing,
         len(weights) - informing,
         with_map=area is not None,
+        wall_sigmas=None if area is None else _wall_sigmas(truth, times, bounds, area.walls),
     )
+
+
+def _wall_sigmas(
+    truth: Truth, times: FloatArray, bounds: FloatArray, walls: FloatArray
+) -> tuple[float, float] | None:
+    """(least clearance / bound along the pings, its time): the bound's rms position error
+    sqrt(P_xx + P_yy) is at least its sigma in any one direction, so this is a lower value."""
+    bound_m = position_bound_m(bounds)
+    segments = np.asarray(walls, dtype=np.float64).reshape(-1, 4)
+    usable = bound_m > 0.0
+    if not len(segments) or not np.any(usable):
+        return None
+    points = truth.at(times[usable])
+    clearance = np.full(len(points), np.inf)
+    start, along = segments[:, :2], segments[:, 2:] - segments[:, :2]
+    length2 = np.maximum(np.einsum("ij,ij->i", along, along), 1e-18)
+    chunk = max(1, 2_000_000 // len(segments))
+    for first in range(0, len(points), chunk):
+        block = points[first : first + chunk, None, :] - start[None, :, :]
+        u = np.clip(np.einsum("pij,ij->pi", block, along) / length2, 0.0, 1.0)
+        offset = block - u[:, :, None] * along[None, :, :]
+        clearance[first : first + chunk] = np.sqrt(np.einsum("pij,pij->pi", offset, offset)).min(1)
+    ratio = clearance / bound_m[usable]
+    worst = int(np.argmin(ratio))
+    return float(ratio[worst]), float(times[usable][worst])
 
 
 def score_run(
@@ -428,9 +458,21 @@ def bound_leaves_out(bound: RunBound) -> list[str]:
     out")."""
     notes = []
     if bound.with_map:
+        where = ""
+        if bound.wall_sigmas is not None:
+            sigmas, t_s = bound.wall_sigmas
+            where = (
+                f" (along this run no wall comes closer than {sigmas:.1f} of the bound's sigmas, "
+                f"at t = {t_s:.1f} s: "
+                + (
+                    "it can cut off (almost) nothing of the posterior)"
+                    if sigmas >= 3.0
+                    else "the filter may beat the bound there)"
+                )
+            )
         notes.append(
             "the walls: a filter that gives particles inside walls no weight knows the robot "
-            "is in free space (no effect while the bound's spread stays far from every wall)"
+            "is in free space" + where
         )
     if bound.other_pings:
         notes.append(

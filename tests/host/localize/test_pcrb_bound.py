@@ -399,3 +399,26 @@ def test_that_the_efficient_draws_have_the_bounds_spread(tmp_path: Path) -> None
     assert score.error_over_pcrb is not None and low / 2 < score.error_over_pcrb < 2 * high
     assert any("pings that gave no range" in note for note in score.bound_leaves_out)
     assert not any("walls" in note for note in score.bound_leaves_out)  # no --map given
+
+
+def test_that_score_says_how_far_the_walls_are_in_bound_sigmas(tmp_path: Path) -> None:
+    """The map's walls only inform a filter where the posterior reaches them: score says how
+    close (in the bound's sigmas) the nearest wall comes along the run."""
+    from beaconnav.localize.maps import FloorPlanMap
+    from beaconnav.localize.score import _wall_sigmas, bound_leaves_out, run_bound
+    from beaconnav.maps.mapio import load_map
+
+    poses = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0], [2.0, 1.0, 0.4, 0.0]])
+    straight = Truth(poses, [])
+    bounds = np.tile(np.diag([0.01, 0.0, 0.0]), (3, 1, 1))  # 0.1 m everywhere
+    wall = np.array([[0.0, 0.5, 1.0, 0.5]])  # 0.5 m from the first two poses, 0.1 m from the last
+    sigmas, t_s = _wall_sigmas(straight, np.array([0.0, 1.0, 2.0]), bounds, wall) or (0.0, 0.0)
+    assert (sigmas, t_s) == (pytest.approx(1.0), 2.0)
+
+    case = _worlds()[DEMO_WORLD]
+    run = simulate(case.deployment, case.world, replace(case.config, seed=1))
+    truth = _truth(run, tmp_path, "truth.jsonl", None)
+    area = FloorPlanMap(load_map(DEMO_MAP))
+    bound = run_bound(truth, case.deployment, area, prior_sigma=(0.0, 0.0, 0.0))
+    assert bound.wall_sigmas is not None and bound.wall_sigmas[0] > 3.0
+    assert any("no wall comes closer than" in note for note in bound_leaves_out(bound))
