@@ -394,7 +394,7 @@ def parser() -> argparse.ArgumentParser:
 #: The options `make bench` (bench/run_all.py) runs this bench with, the ones of the committed
 #: results: every route search has a (wall-clock) time limit, so the run finishes.
 MAKE_BENCH_ARGS: tuple[str, ...] = (
-    "--random-maps", "2", "--runs", "1", "--jobs", "2", "--route-time-limit", "600",
+    "--random-maps", "2", "--runs", "3", "--jobs", "2", "--route-time-limit", "600",
 )  # fmt: skip
 
 
