@@ -321,6 +321,8 @@ PathArg = str | os.PathLike[str] | None
 def check_run_files(
     inputs: Mapping[str, PathArg | Sequence[PathArg]],
     outputs: Mapping[str, tuple[PathArg, str]],
+    *,
+    creates: PathArg | None = None,
 ) -> None:
     """The output policy, checked before a command does any work.
 
@@ -329,7 +331,9 @@ def check_run_files(
     output is the same file as an input or another output (resolved, symlinks and hard links
     included), or when an existing output file is of another kind than what would replace it
     (a route taken for a deployment, a poses file for a plot). Replacing a file of the same
-    kind (the previous run's) is allowed; the write itself is atomic.
+    kind (the previous run's) is allowed; the write itself is atomic. An output whose
+    directory does not exist is refused here, before the work, unless that directory is
+    ``creates``, the one directory the command makes itself (and checks itself).
     """
     read: list[tuple[str, Path]] = []
     for label, value in inputs.items():
@@ -350,6 +354,20 @@ def check_run_files(
                     "each output needs its own name"
                 )
         _check_kind(label, target, kind)
+    made = None if creates is None else Path(creates)
+    for label, target, _ in written:
+        # Checked before the work, not only when the file is written: a placement that
+        # computed for minutes must not then fail on a typo in the output's directory.
+        parent = target.parent
+        if made is not None and _same_place(parent, made):
+            continue
+        if not parent.is_dir():
+            problem = "is not a directory" if parent.exists() else "does not exist"
+            raise BeaconnavError(f"{label} {target}: directory {parent} {problem}")
+
+
+def _same_place(one: Path, other: Path) -> bool:
+    return one.resolve(strict=False) == other.resolve(strict=False)
 
 
 def _check_kind(label: str, target: Path, kind: str) -> None:

@@ -443,6 +443,11 @@ def output_cases() -> list[Case]:
              r"--out truth\.jsonl exists and is a truth file, not raw host-link bytes"),
         Case("simulate-out-missing-directory", simulate("--out", "nodir/s.bin"),
              r"nodir/s\.bin: directory nodir does not exist"),
+        # Refused before the work: a placement or a run must not compute for minutes first.
+        Case("place-out-missing-directory", place("--out", "nodir/d.yaml"),
+             r"--out nodir/d\.yaml: directory nodir does not exist"),
+        Case("localize-out-missing-directory", localize("--out", "nodir/p.jsonl"),
+             r"--out nodir/p\.jsonl: directory nodir does not exist"),
         Case("simulate-out-is-a-directory", simulate("--out", "adir"),
              r"--out adir: cannot write: it is a directory",
              setup=lambda root: (root / "adir").mkdir()),

@@ -101,6 +101,7 @@ def run_random(args: argparse.Namespace) -> int:
             "path.yaml": (out / "path.yaml", "path"),
             "candidates.yaml": (out / "candidates.yaml", "candidates"),
         },
+        creates=out,
     )
     generated = generate_random_map(args.seed, spec)
     points = [MountingPoint(float(x), float(y)) for x, y in generated.plan.corner_xy]

@@ -64,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
             "--json-out": (args.json_out, "json"),
             **_sheet_outputs(Path(args.out), args.deployment, pdf=not args.no_pdf),
         },
+        creates=args.out,
     )
     if args.bom and not Path(args.bom).is_file():
         raise InputFileError(args.bom, "--bom: no such file")

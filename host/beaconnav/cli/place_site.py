@@ -96,6 +96,7 @@ def run_site(args: argparse.Namespace) -> int:
     check_run_files(
         inputs_read,  # type: ignore[arg-type]
         {f"--out {name}": (file, "deployment") for name, file in files.items()},
+        creates=out_dir,
     )
     engine = EngineChoice(scheduler=args.scheduler, workers=args.workers)
     check_choice(engine)
