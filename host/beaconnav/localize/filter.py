@@ -33,7 +33,11 @@ with the Gaussian's variance h P h^T + sigma^2 (h = (d, e_b)); the echo tail kee
 range's own scale. Then theta takes one Kalman update from the range against the set's
 distance before the range (the weighted mean over particles of the residual and of d,
 each particle counted by the posterior probability that the range is a hit there, the
-spread of d across the set added to the noise): an echo or an outlier barely moves theta.
+spread of d across the set added to the noise), moment-matched with "the range is no hit"
+(theta unchanged) by the set's hit probability: an echo or an outlier barely moves theta,
+and one that looked like a hit while theta was vague leaves its doubt in the covariance
+(taken as a hit outright, NLOS echoes pulled the scale 0.4-0.9 % long for good on the
+outliers world of bench/results/baselines.md).
 The metric scale comes from odometry: ranges that disagree with how far the robot drove
 pull the scale. This is the cheap form of the Rao-Blackwellised filter, which gives each
 particle its own Kalman filter on theta ((1 + B)^2 numbers per particle updated per range:
@@ -525,13 +529,19 @@ class ParticleFilter:
             spread = distance - d_bar
             d_var = float(np.einsum("i,i", weights, spread * spread))
             ph = cov[:, 0] * d_bar + cov[:, column]
+            # The Kalman update given that the range is a hit (the residual and d averaged
+            # as a hit would have them), collapsed with "no hit" (theta unchanged) by the
+            # hit probability: a Gaussian-sum moment match. While theta is vague an NLOS
+            # echo's excess is within the scale's prior spread, so it looks like a hit;
+            # taken as one outright, it shrank the covariance around a scale pulled long.
+            # The mixture's spread term keeps that doubt for later ranges to settle.
             innovation_var = (
-                float(ph[0] * d_bar + ph[column])
-                + measurement_var / hit_probability
-                + mean[0] * mean[0] * d_var
+                float(ph[0] * d_bar + ph[column]) + measurement_var + mean[0] * mean[0] * d_var
             )
-            mean += ph * (residual_bar / innovation_var)
-            cov -= np.multiply.outer(ph, ph) / innovation_var
+            step = ph * (residual_bar / innovation_var)
+            mean += hit_probability * step
+            cov -= hit_probability * np.multiply.outer(ph, ph) / innovation_var
+            cov += hit_probability * (1.0 - hit_probability) * np.multiply.outer(step, step)
         detect = self._detect_log(index)
         if detect is None:
             log_likelihood += self._log_detect[index].take(self.cells())

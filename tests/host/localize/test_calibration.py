@@ -26,14 +26,14 @@ OFFSETS_M = {1: 0.05, 2: -0.03, 3: 0.0, 4: 0.08, 5: -0.05, 6: 0.02, 7: 0.0, 8: 0
 SEVEN_PERCENT_LONG = RangeCalibration(1.07, OFFSETS_M)
 
 
-def _run(loops: int, seed: int = 1) -> WorldRun:
+def _run(loops: int, seed: int = 1, ranges: SimRangeNoise | None = None) -> WorldRun:
     loop = [(3.0, 1.0), (3.0, 3.0), (1.0, 3.0), (1.0, 1.0)]
     return world_run(
         ring_deployment_8(),
         [(1.0, 1.0)] + loop * loops,
         seed=seed,
         odometry=GOOD_ODOMETRY,
-        ranges=SimRangeNoise(sigma0_m=0.01),
+        ranges=SimRangeNoise(sigma0_m=0.01) if ranges is None else ranges,
     )
 
 
@@ -71,6 +71,18 @@ def test_that_seven_percent_long_ranges_are_calibrated_to_within_one_percent() -
         assert offsets[beacon_id] == pytest.approx(offset_m, abs=0.03)
     _plain, plain_rmse = _track(run, events, calibrate=False)
     assert calibrated_rmse < plain_rmse
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_that_one_sided_nlos_echoes_do_not_pull_the_scale_long(seed: int) -> None:
+    # No scale error, but 10 % of the ranges are NLOS echoes (always long, 0.3 m on average)
+    # and 5 % outliers: while theta is still vague an echo's excess is within the scale's
+    # prior spread, and taking it as a plain hit pulled the scale long for good.
+    nlos = SimRangeNoise(sigma0_m=0.01, nlos_prob=0.1, nlos_mean_m=0.3, outlier_prob=0.05)
+    run = _run(loops=3, seed=seed, ranges=nlos)
+    localizer, _rmse = _track(run, run.events(), calibrate=True)
+    mean, _covariance = localizer.filter.calibration_estimate()
+    assert abs(mean[0] - 1.0) < 0.005
 
 
 def test_that_correcting_undoes_distorting_and_blocks_compose() -> None:
