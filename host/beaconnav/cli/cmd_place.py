@@ -410,6 +410,15 @@ def run(args: argparse.Namespace) -> int:
     # Poses that hear no path sample are dropped from the sparse coverage before any dense
     # matrix is built (and the memory of the rest is checked first), unless too few are left.
     route = args.objective == "route"
+    if route:
+        from beaconnav.placement.search import route as route_search_module
+
+        if not route_search_module.COMPILED:  # a venv set up before numba was a dependency
+            print(
+                "beaconnav place: warning: numba is not installed, so the route search runs "
+                "its numpy reference (several times slower); run tools/install-deps.sh",
+                file=sys.stderr,
+            )
     with stage("place: coverage", progress) as bar:
         heard, pruned = heard_problem(
             inputs.plan, inputs.path, inputs.model, candidates, route, bar, args.beacons

@@ -198,11 +198,12 @@ def test_that_bad_input_gives_one_line_naming_the_file_and_writes_nothing(
 ) -> None:
     arguments, expected = broken_inputs(tmp_path, case)
     out = tmp_path / "out" / "deployment.yaml"
+    out.parent.mkdir()
     assert main([*arguments, "--out", str(out), "--no-progress"]) == 1
     error = capsys.readouterr().err
     assert error.count("\n") == 1 and error.startswith("beaconnav place: error: ")
     assert re.search(expected, error), error
-    assert not out.exists() and not out.parent.exists()
+    assert list(out.parent.iterdir()) == []
 
 
 def test_that_evaluate_names_a_beacon_off_the_map(
@@ -468,3 +469,20 @@ def test_that_place_with_regions_keeps_the_minimum_spacing(tmp_path: Path) -> No
     assert closest_m("0") < 0.3  # the stitched regions put two beacons closer: teeth
     assert closest_m("0.3") >= 0.3
     assert closest_m("4") >= 4.0
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_that_place_warns_once_when_the_route_search_runs_without_numba(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    compiled: bool,
+) -> None:
+    from beaconnav.placement.search import route
+
+    monkeypatch.setattr(route, "COMPILED", compiled)
+    assert place(tmp_path, "--beacons", "2", "--seed", "1") == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines() if "numba" in line]
+    assert len(warnings) == (0 if compiled else 1)
+    if warnings:
+        assert warnings[0].startswith("beaconnav place: warning: numba is not installed")
