@@ -15,7 +15,7 @@ between waypoint i and where the robot believed it was when it reached it, i.e. 
 estimate at or before the marker's time. Lines that are not JSON objects with finite numbers
 are counted and skipped, never fatal; a file with no usable line is.
 
-error / PCRB (:func:`bound_for_truth`): the bound must use the model the data were made with,
+error / PCRB (:func:`run_bound`): the bound must use the model the data were made with,
 and only the ranges that were measured. A simulated truth says both: its world header holds the
 true range noise (Gaussian core, NLOS and outlier parts, dropout) and odometry alphas, its ping
 lines which beacon was pinged when and whether a range came back. A heard ping adds the Fisher
@@ -228,32 +228,6 @@ def prior_covariance(sigma: tuple[float, float, float]) -> FloatArray:
     """diag(x_m, y_m, theta_deg)^2 as a (3, 3) covariance in m and rad."""
     x_m, y_m, theta_deg = sigma
     return np.diag([x_m * x_m, y_m * y_m, math.radians(theta_deg) ** 2])
-
-
-def bound_for_truth(
-    truth: Truth,
-    deployment: Deployment,
-    area: LocalizerMap | None = None,
-    schedule: tuple[int, ...] | None = None,
-    ping_period_s: float | None = None,
-    sigma0_m: float | None = None,
-    sigma_per_m: float | None = None,
-    odometry: OdometryNoise | None = None,
-    prior_sigma: tuple[float, float, float] = DEFAULT_PRIOR_SIGMA,
-) -> tuple[FloatArray, FloatArray]:
-    """(ping times, position PCRB) of :func:`run_bound` (same arguments)."""
-    bound = run_bound(
-        truth,
-        deployment,
-        area,
-        schedule,
-        ping_period_s,
-        sigma0_m,
-        sigma_per_m,
-        odometry,
-        prior_sigma,
-    )
-    return bound.times_s, bound.bound_m
 
 
 @dataclass(frozen=True)

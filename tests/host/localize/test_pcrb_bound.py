@@ -34,7 +34,7 @@ from beaconnav.localize.pcrb import (
     range_fisher_mixture,
 )
 from beaconnav.localize.runner import Localizer
-from beaconnav.localize.score import Truth, bound_for_truth, parse_truth, read_json_lines
+from beaconnav.localize.score import Truth, parse_truth, read_json_lines, run_bound
 from beaconnav.localize.sensor import RangeNoise
 from beaconnav.motion import OdometryNoise, compose
 from beaconnav.protocol.constants import RANGE_CAPTURE_MAX_MM
@@ -218,10 +218,11 @@ def _pooled(
     for seed in case.seeds:
         run = simulate(case.deployment, case.world, replace(case.config, seed=seed))
         truth = _truth(run, tmp_path, f"t{seed}.jsonl", case.gap_s)
-        times, bound = bound_for_truth(truth, case.deployment, prior_sigma=right_prior)
+        right = run_bound(truth, case.deployment, prior_sigma=right_prior)
+        times, bound = right.times_s, right.bound_m
         other = bound
         if prior_sigma is not None:
-            _t, other = bound_for_truth(truth, case.deployment, prior_sigma=prior_sigma)
+            other = run_bound(truth, case.deployment, prior_sigma=prior_sigma).bound_m
         start = run.poses_at([0.0])[0]
         if case.start_from_prior:
             # The start the localiser is told is the truth plus a draw from its prior.
@@ -283,17 +284,17 @@ def test_that_the_bound_counts_only_the_beacons_pinged_and_the_recorded_noise(
     deployment = ring_deployment_8()
     run = world_run(deployment, ROUTE, seed=1, odometry=ODOMETRY, ranges=SimRangeNoise(SIGMA_M))
     truth = _truth(run, tmp_path, "truth.jsonl", None)
-    _t, recorded = bound_for_truth(truth, deployment)
-    _t, half_sigma = bound_for_truth(truth, deployment, sigma0_m=SIGMA_M / 2)
+    recorded = run_bound(truth, deployment).bound_m
+    half_sigma = run_bound(truth, deployment, sigma0_m=SIGMA_M / 2).bound_m
     assert float(np.mean(half_sigma)) < 0.8 * float(np.mean(recorded))
-    _t, all_eight = bound_for_truth(truth, deployment, schedule=(1, 2, 3, 4, 5, 6, 7, 8))
-    _t, two = bound_for_truth(truth, deployment, schedule=(1, 2))
+    all_eight = run_bound(truth, deployment, schedule=(1, 2, 3, 4, 5, 6, 7, 8)).bound_m
+    two = run_bound(truth, deployment, schedule=(1, 2)).bound_m
     assert float(np.mean(two)) > 1.2 * float(np.mean(all_eight))
     # The recorded pings are the default schedule's (all eight, one per 50 ms slot).
     assert abs(float(np.mean(all_eight)) - float(np.mean(recorded))) < 0.05 * float(
         np.mean(recorded)
     )
-    _t, docked = bound_for_truth(truth, deployment, prior_sigma=(0.0, 0.0, 0.0))
+    docked = run_bound(truth, deployment, prior_sigma=(0.0, 0.0, 0.0)).bound_m
     assert float(docked[0]) == 0.0
     assert float(np.mean(docked)) < float(np.mean(recorded))
 

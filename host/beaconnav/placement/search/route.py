@@ -272,15 +272,20 @@ class RouteState:
         mean = length_sum / total if total > 0 else plain_sum / s
         worst[pruned] = np.inf
         mean[pruned] = np.inf
-        violation = np.zeros(b)
-        if self.max_blind_m is not None:
-            counts = np.stack([x.count for x in self.bases]).astype(np.int8)[base]
-            counts -= rp.covers_i8[removed]
-            counts += rp.covers_i8[added]
-            longest = longest_blind_m(counts > 0, rp.length_m)
-            violation = np.maximum(0.0, longest - self.max_blind_m)
+        violation = self._blind_violation(base, removed, added)
         self.evaluations += b
         return violation, worst, mean
+
+    def _blind_violation(self, base: IntArray, removed: IntArray, added: IntArray) -> FloatArray:
+        """Metres by which each move's longest blind stretch passes ``--max-blind-m`` (or 0)."""
+        rp = self.rp
+        if self.max_blind_m is None:
+            return np.zeros(base.size)
+        counts = np.stack([x.count for x in self.bases]).astype(np.int8)[base]
+        counts -= rp.covers_i8[removed]
+        counts += rp.covers_i8[added]
+        longest = longest_blind_m(counts > 0, rp.length_m)
+        return np.maximum(0.0, longest - self.max_blind_m)
 
     def _keys_numpy(
         self,
@@ -351,13 +356,7 @@ class RouteState:
         mean[pruned] = np.inf
         inverse = np.empty_like(order)
         inverse[order] = np.arange(b)
-        violation = np.zeros(b)
-        if self.max_blind_m is not None:
-            counts = np.stack([x.count for x in self.bases]).astype(np.int8)[base]
-            counts -= rp.covers_i8[removed]
-            counts += rp.covers_i8[added]
-            longest = longest_blind_m(counts > 0, rp.length_m)
-            violation = np.maximum(0.0, longest - self.max_blind_m)
+        violation = self._blind_violation(base, removed, added)
         self.evaluations += b
         return violation, worst[inverse], mean[inverse]
 
