@@ -17,6 +17,11 @@ Data:
   beacon pinged twice in a row (schedule 1,1,2,2,...), and the rows of a ranges file shuffled
   (read back through ``--ranges``' reader).
 
+Beside the methods, the posterior Cramer-Rao bound along each dataset's truth
+(:func:`attainability`): its RMS and its own peak / RMS, and the max / RMSE of runs of an
+estimator that attains it, so a reader sees where no efficient causal estimator can have max
+< 3x RMSE (a range gap: at its end the bound is dead reckoning's).
+
 The particle filter runs with ``FILTER_SEEDS`` seeds on the real runs (the spread across
 seeds, one row each) and with the world's seed on the simulated ones.
 
@@ -47,6 +52,7 @@ from beaconnav.localize.calibration import distort_ranges
 from beaconnav.localize.coverage import BeaconTable
 from beaconnav.localize.filter import LocalizerConfig
 from beaconnav.localize.maps import BoxMap
+from beaconnav.localize.pcrb import RangeNoiseModel, pcrb_and_efficient_errors
 from beaconnav.localize.runner import Localizer
 from beaconnav.localize.sensor import RangeNoise
 from beaconnav.localize.settings import PRESETS
@@ -69,6 +75,20 @@ FILTER_SEEDS = 3
 PARTICLES = 5000
 #: Lag of the fixed-lag smoother row.
 LAG_S = 5.0
+#: Runs of an estimator that attains the bound, drawn for the max / RMSE it has over one run.
+EFFICIENT_DRAWS = 20
+
+
+@dataclass(frozen=True)
+class BoundModel:
+    """What a dataset's posterior Cramer-Rao bound is computed from: where the beacons really
+    are, the range noise the data were made with, the odometry noise, and where they come from.
+    """
+
+    deployment: Deployment
+    noise: RangeNoiseModel
+    odometry: OdometryNoise
+    note: str = ""
 
 
 @dataclass
@@ -86,6 +106,8 @@ class Dataset:
     #: is drawn from the Gaussian model alone, and the filter is told so (as it is told the
     #: alphas): LocalizerConfig.odometry_slip_probability 0 there, the default on real runs.
     odometry_slips: bool = True
+    #: For :func:`attainability`; None: no bound for this dataset.
+    bound: BoundModel | None = None
 
 
 @dataclass
@@ -144,6 +166,18 @@ def plaza(name: str) -> Dataset | None:
     start = truth[0, 1:4].copy()
     start[2] -= heading_offset_rad(truth)
     radio = PRESETS["radio"]["ranges"]
+    ranges = np.asarray(data["TD"], dtype=np.float64)
+    scale, offset_m, spread_m = range_fit(
+        truth, deployment, ranges[:, 0], ranges[:, 2], ranges[:, 3]
+    )
+    odometry = OdometryNoise(alpha1=0.02, alpha2=0.001, alpha3=0.002, alpha4=0.001)
+    bound = BoundModel(
+        deployment,
+        RangeNoiseModel(sigma0_m=spread_m, sigma_per_m=0.0),
+        odometry,
+        f"Gaussian ranges of sd {spread_m:.2f} m (their spread about the fit {scale:.4f} x the "
+        f"true distance {offset_m:+.2f} m: a calibrated scale), odometry as the methods are told",
+    )
     return Dataset(
         name=f"{name} (real, 4 radio tags)",
         deployment=deployment,
@@ -151,9 +185,35 @@ def plaza(name: str) -> Dataset | None:
         truth=truth,
         start=start,
         noise=RangeNoise(**radio, z_max_m=150.0),
-        odometry=OdometryNoise(alpha1=0.02, alpha2=0.001, alpha3=0.002, alpha4=0.001),
+        odometry=odometry,
         area=area,
+        bound=bound,
     )
+
+
+def range_fit(
+    truth: np.ndarray,
+    deployment: Deployment,
+    t_s: np.ndarray,
+    beacon_id: np.ndarray,
+    range_m: np.ndarray,
+) -> tuple[float, float, float]:
+    """Least-squares ``range = scale * d + offset`` against the true distance ``d`` (the truth
+    interpolated at each range's time) and the residuals' standard deviation about it: what
+    the ranges' noise is once their scale is calibrated. Ranges outside the truth's time
+    span are left out."""
+    where = {b.id: (b.x, b.y) for b in deployment.beacons}
+    inside = (t_s >= truth[0, 0]) & (t_s <= truth[-1, 0])
+    t, ids, measured = t_s[inside], beacon_id[inside].astype(np.int64), range_m[inside]
+    x = np.interp(t, truth[:, 0], truth[:, 1])
+    y = np.interp(t, truth[:, 0], truth[:, 2])
+    bx = np.array([where[int(i)][0] for i in ids])
+    by = np.array([where[int(i)][1] for i in ids])
+    distance = np.hypot(x - bx, y - by)
+    design = np.column_stack((distance, np.ones_like(distance)))
+    (scale, offset_m), *_ = np.linalg.lstsq(design, measured, rcond=None)
+    residual = measured - design @ np.array([scale, offset_m])
+    return float(scale), float(offset_m), float(np.std(residual, ddof=2))
 
 
 ROOM = [(0, 0), (2, 0), (4, 0), (4, 2), (4, 4), (2, 4), (0, 4), (0, 2)]
@@ -241,6 +301,14 @@ def simulated(kind: str, seed: int, scratch: Path) -> Dataset:
         )
     times = run.odometry_t_us / 1e6
     truth = np.column_stack((times, run.true_poses))
+    note = "the world's noise and odometry, the pings heard"
+    if kind in ("ranges 7 % long + offsets", "ranges 5 % long"):
+        note += " (a calibrated scale: the bound does not hold the scale error)"
+    elif kind == "beacon 3 mounted 0.35 m off":
+        note += " (the beacons where they are)"
+    bound = BoundModel(
+        deployment, RangeNoiseModel.from_json_dict(noise.to_json_dict()), SIM_ODOMETRY, note
+    )
     return Dataset(
         name=f"sim: {kind}",
         deployment=told,
@@ -252,7 +320,103 @@ def simulated(kind: str, seed: int, scratch: Path) -> Dataset:
         area=BoxMap(0.0, 0.0, 4.0, 4.0),
         survey=survey,
         odometry_slips=False,
+        bound=bound,
     )
+
+
+# ------------------------------------------------------------------------------ the bound
+@dataclass(frozen=True)
+class Attainability:
+    """The posterior CRB along one dataset's truth, at its ranges' times (where the methods'
+    errors are taken), and what an estimator that attains it gets over one run."""
+
+    times_s: np.ndarray
+    #: sqrt(PCRB_xx + PCRB_yy) at each range.
+    bound_m: np.ndarray
+    #: (draws,) RMSE and max error of each run of an estimator that attains the bound.
+    efficient_rmse_m: np.ndarray
+    efficient_max_m: np.ndarray
+    note: str
+
+    @property
+    def rms_m(self) -> float:
+        return float(np.sqrt(np.mean(self.bound_m**2)))
+
+    @property
+    def peak_m(self) -> float:
+        return float(self.bound_m.max())
+
+
+def attainability(
+    data: Dataset, draws: int = EFFICIENT_DRAWS, seed: int = 0
+) -> Attainability | None:
+    """The bound (:func:`beaconnav.localize.pcrb.pcrb_and_efficient_errors`, what ``beaconnav
+    score`` uses) along ``data``'s truth: every range the methods get is a heard ping (a lost
+    one informs nothing), from ``data.bound``'s beacons, noise and odometry, and the start as
+    it really was: every method starts from the true first pose, so its error there is zero
+    (a zero prior covariance; the methods are told ``START_COVARIANCE`` around it, which a
+    Bayesian bound for that prior would make the largest at the start). None without a bound
+    model."""
+    model = data.bound
+    if model is None:
+        return None
+    beacons = BeaconTable.from_deployment(model.deployment)
+    index = beacons.index_of()
+    t0, t1 = float(data.truth[0, 0]), float(data.truth[-1, 0])
+    pings = sorted(
+        (e for e in data.events if isinstance(e, RangeEvent) and t0 <= e.t_s <= t1),
+        key=lambda e: e.t_s,
+    )
+    times = np.array([e.t_s for e in pings])
+    bounds, squared = pcrb_and_efficient_errors(
+        data.truth[:, :4],
+        times,
+        [index[e.beacon_id] for e in pings],
+        [1.0] * len(pings),
+        beacons,
+        model.odometry,
+        model.noise,
+        np.zeros((3, 3)),
+        draws=draws,
+        rng=np.random.default_rng(seed),
+    )
+    return Attainability(
+        times,
+        np.sqrt(bounds[:, 0, 0] + bounds[:, 1, 1]),
+        np.sqrt(squared.mean(axis=1)),
+        np.sqrt(squared.max(axis=1)),
+        model.note,
+    )
+
+
+def attainability_line(runs: list[Attainability]) -> str:
+    """The bound of a dataset's runs (seeds) pooled as the methods' rows are (RMS over all,
+    the largest peak), and the 5 / 50 / 95 % of an efficient estimator's pooled max / RMSE."""
+    rms = _pooled_rms(runs)
+    peak = max(r.peak_m for r in runs)
+    efficient_rmse = np.sqrt(np.mean([r.efficient_rmse_m**2 for r in runs], axis=0))
+    efficient_max = np.max([r.efficient_max_m for r in runs], axis=0)
+    low, mid, high = np.percentile(efficient_max / efficient_rmse, [5.0, 50.0, 95.0])
+    return (
+        f"bound: RMS {_length(rms)}, peak / RMS {peak / rms:.1f}; an efficient estimator's "
+        f"max / RMSE {mid:.1f} ({low:.1f}-{high:.1f}, 5-95 % of {len(efficient_rmse)} draws)"
+    )
+
+
+def _bound_notes(bounds: dict[str, list[Attainability]]) -> str:
+    """What each dataset's bound was computed from, one clause per distinct model."""
+    named: dict[str, list[str]] = {}
+    for name, runs in bounds.items():
+        named.setdefault(runs[0].note, []).append(name)
+    return "; ".join(f"{', '.join(names)}: {note}" for note, names in named.items())
+
+
+def _pooled_rms(runs: list[Attainability]) -> float:
+    return math.sqrt(sum(r.rms_m**2 for r in runs) / len(runs))
+
+
+def _length(metres: float) -> str:
+    return f"{metres * 1000.0:.1f} mm" if metres < 0.1 else f"{metres:.2f} m"
 
 
 # ------------------------------------------------------------------------------ methods
@@ -421,6 +585,14 @@ def main(argv: list[str] | None = None) -> None:
     started = time.perf_counter()
     load = os.getloadavg()[0]
     rows: list[Row] = []
+    bounds: dict[str, list[Attainability]] = {}
+
+    def measure(data: Dataset, seed: int, filter_seeds: tuple[int, ...] | None = None) -> None:
+        rows.extend(run_methods(data, seed, filter_seeds))
+        bound = attainability(data, seed=seed)
+        if bound is not None:
+            bounds.setdefault(data.name, []).append(bound)
+
     skipped: list[str] = []
     plaza_names = ("Plaza1", "Plaza2") if args.rows in ("all", "plaza") else ()
     for name in plaza_names:
@@ -428,7 +600,7 @@ def main(argv: list[str] | None = None) -> None:
         if data is None:
             skipped.append(name)
             continue
-        rows += run_methods(data, seed=0, filter_seeds=tuple(range(FILTER_SEEDS)))
+        measure(data, 0, tuple(range(FILTER_SEEDS)))
     kinds = [
         "clean",
         "ranges 7 % long + offsets",
@@ -446,7 +618,7 @@ def main(argv: list[str] | None = None) -> None:
     with tempfile.TemporaryDirectory() as scratch:
         for kind in kinds:
             for seed in range(SIM_SEEDS):
-                rows += run_methods(simulated(kind, seed, Path(scratch)), seed)
+                measure(simulated(kind, seed, Path(scratch)), seed)
     speed_load = os.getloadavg()[0]
     speeds = [
         (particles, calibrate, *_rates(measure_speed(particles, calibrate=calibrate)))
@@ -487,6 +659,14 @@ def main(argv: list[str] | None = None) -> None:
         "",
         "## Filter vs iSAM2 (RMSE pooled over the seeds; goal <= 1.1) and max / RMSE (goal < 3)",
         "",
+        "Beside them, the posterior Cramer-Rao bound along each dataset's truth "
+        "(`beaconnav.localize.pcrb`, as `beaconnav score` computes it: every range the methods "
+        "get a heard ping, the start known exactly): its RMS, its own peak / RMS (no estimator "
+        "that attains the bound can have max / RMSE below it), and the max / RMSE that runs of "
+        "an estimator attaining it have (the bound's Kalman filter along the truth, "
+        f"{EFFICIENT_DRAWS} draws: the max of that many correlated errors is a few RMSE even "
+        "where the bound is flat). " + _bound_notes(bounds) + ".",
+        "",
     ]
     datasets = list(dict.fromkeys(row.dataset for row in rows))
 
@@ -496,14 +676,21 @@ def main(argv: list[str] | None = None) -> None:
         return rmse, max(r.max_m for r in chosen)
 
     for dataset in datasets:
-        isam2, _ = pooled(dataset, "GTSAM iSAM2")
+        isam2, isam2_worst = pooled(dataset, "GTSAM iSAM2")
+        bound = f"; {attainability_line(bounds[dataset])}" if dataset in bounds else ""
+        lines.append(
+            f"- {dataset}, GTSAM iSAM2: max / RMSE {isam2_worst / isam2:.1f}"
+            + (f", RMSE / bound {isam2 / _pooled_rms(bounds[dataset]):.2f}" if bound else "")
+            + bound
+        )
         for ours in ("beaconnav filter", "beaconnav filter + self-calibration"):
             rmse, worst = pooled(dataset, ours)
             each = [r.rmse_m for r in rows if r.dataset == dataset and r.method == ours]
             holds = rmse <= 1.1 * isam2 and worst < 3.0 * rmse
+            versus = f", RMSE / bound {rmse / _pooled_rms(bounds[dataset]):.2f}" if bound else ""
             lines.append(
                 f"- {dataset}, {ours}: RMSE / iSAM2 {rmse / isam2:.2f}, max / RMSE "
-                f"{worst / rmse:.1f} (RMSE over {len(each)} runs {min(each):.3f}-"
+                f"{worst / rmse:.1f}{versus} (RMSE over {len(each)} runs {min(each):.3f}-"
                 f"{max(each):.3f} m) — goal {'met' if holds else 'not met'}"
             )
     if not speeds:
