@@ -19,7 +19,7 @@ z_k = h(x_k) + v_k. With additive Gaussian noise (w ~ N(0, Q_k), v ~ N(0, R_k)) 
   PCRB: the usual simplification when the path is given, exact for linear-Gaussian models).
 
 :func:`pcrb` is this recursion with one increment per step and Gaussian ranges (the benchmark's
-form). :func:`pcrb_along_pings` is the bound of a recorded run, for the model the simulator
+form). :func:`pcrb_and_efficient_errors` is the bound of a recorded run, for the model the simulator
 (``beaconnav.sim``) actually draws from: the odometry noise of each 50 Hz tick propagated tick
 by tick (the alpha variances grow with the square of a step, so the noise of a composed
 increment is not the model applied once to it), the Fisher information of the whole range
@@ -223,45 +223,6 @@ def _mixture_information(r_m: float, noise: RangeNoiseModel) -> float:
     return float(np.trapezoid(integrand, z))
 
 
-def pcrb_along_pings(
-    truth: FloatArray,
-    ping_t_s: FloatArray,
-    ping_index: Sequence[int],
-    ping_weight: Sequence[float],
-    beacons: BeaconTable,
-    odometry: OdometryNoise,
-    noise: RangeNoiseModel,
-    initial_covariance: FloatArray,
-    height_m: FloatArray | None = None,
-) -> FloatArray:
-    """Bound covariances ``(P, 3, 3)`` at each ping of a run, from the noise it was made with.
-
-    ``truth`` is ``(K, 4)`` rows ``t_s, x_m, y_m, theta_rad`` at the odometry ticks: each tick
-    is one odometry reading with its own alpha-model noise (as the simulator draws it), so the
-    covariance is propagated tick by tick, ``P <- F P F^T + V M V^T`` (a heading error swings
-    every later step, also between two pings), and a ping between two ticks sees the state
-    moved along the true path to its time. Ping ``k`` then adds ``ping_weight[k] * J(r) g g^T``
-    (:func:`range_fisher_mixture`; ``g`` = dr/d(x, y)): weight 1 for a ping that was heard, 0
-    for one that was not (out of coverage, dead, dropped: a lost ping says nothing about the
-    position in the Fisher sense, since the loss does not depend smoothly on it), and the
-    probability of being heard for a ping only modelled (``1 - dropout`` where covered).
-    ``initial_covariance`` may be singular (a start known exactly): every update is done in
-    covariance form (a rank-one update per range).
-    """
-    bounds, _errors = pcrb_and_efficient_errors(
-        truth,
-        ping_t_s,
-        ping_index,
-        ping_weight,
-        beacons,
-        odometry,
-        noise,
-        initial_covariance,
-        height_m,
-    )
-    return bounds
-
-
 def pcrb_and_efficient_errors(
     truth: FloatArray,
     ping_t_s: FloatArray,
@@ -275,8 +236,22 @@ def pcrb_and_efficient_errors(
     draws: int = 0,
     rng: np.random.Generator | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """:func:`pcrb_along_pings`'s bounds, and ``(draws, P)`` squared position errors at each
-    ping of ``draws`` runs of an estimator that attains the bound: the Kalman filter of the
+    """Bound covariances ``(P, 3, 3)`` at each ping of a run, from the noise it was made with.
+
+    ``truth`` is ``(K, 4)`` rows ``t_s, x_m, y_m, theta_rad`` at the odometry ticks: each tick
+    is one odometry reading with its own alpha-model noise (as the simulator draws it), so the
+    covariance is propagated tick by tick, ``P <- F P F^T + V M V^T`` (a heading error swings
+    every later step, also between two pings), and a ping between two ticks sees the state
+    moved along the true path to its time. Ping ``k`` then adds ``ping_weight[k] * J(r) g g^T``
+    (:func:`range_fisher_mixture`; ``g`` = dr/d(x, y)): weight 1 for a ping that was heard, 0
+    for one that was not (out of coverage, dead, dropped: a lost ping says nothing about the
+    position in the Fisher sense, since the loss does not depend smoothly on it), and the
+    probability of being heard for a ping only modelled (``1 - dropout`` where covered).
+    ``initial_covariance`` may be singular (a start known exactly): every update is done in
+    covariance form (a rank-one update per range).
+
+    Also ``(draws, P)`` squared position errors at each ping of ``draws`` runs of an
+    estimator that attains the bound (``(0, P)`` for ``draws = 0``): the Kalman filter of the
     same problem linearised along the true path, with Gaussian noise of the same information
     (start error ~ N(0, initial covariance), tick noise ~ N(0, V M V^T), one unit-variance
     measurement ``sqrt(w J) g . e + v`` per ping). Each draw's errors have the bound's

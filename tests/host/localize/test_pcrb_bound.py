@@ -29,7 +29,7 @@ from beaconnav.localize.coverage import BeaconTable
 from beaconnav.localize.filter import LocalizerConfig
 from beaconnav.localize.pcrb import (
     RangeNoiseModel,
-    pcrb_along_pings,
+    pcrb_and_efficient_errors,
     position_bound_m,
     range_fisher_mixture,
 )
@@ -348,7 +348,7 @@ def test_that_the_bound_without_ranges_is_the_simulators_dead_reckoning_spread()
     truth = np.column_stack([run.odometry_t_us / 1e6, run.true_poses])
     beacons = BeaconTable.from_deployment(ring_deployment_8())
     times = np.array([0.0, float(truth[-1, 0])])
-    bounds = pcrb_along_pings(
+    bounds, _ = pcrb_and_efficient_errors(
         truth, times, [0, 0], [0.0, 0.0], beacons, ODOMETRY, RangeNoiseModel(), np.zeros((3, 3))
     )
     c, s = math.cos(truth[0, 3]), math.sin(truth[0, 3])
