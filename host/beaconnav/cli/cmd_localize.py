@@ -44,7 +44,7 @@ from beaconnav.engine import LOCAL_CLUSTER_MIN_TASKS
 from beaconnav.errors import BeaconnavError, Terminated
 from beaconnav.fileio import atomic_write, check_run_files
 from beaconnav.ingest.bag import DEFAULT_BEACON_PATTERN
-from beaconnav.ingest.options import baud_rate, can_id
+from beaconnav.ingest.options import add_source_arguments, open_source_from_args
 from beaconnav.limits import check_size
 from beaconnav.localize.area_fix import (
     AREA_MODES,
@@ -71,7 +71,6 @@ from beaconnav.localize.settings import (
     merge,
     render,
 )
-from beaconnav.protocol.constants import LINK_HOST_BAUD
 
 #: What runs a --recordings job without --scheduler / --workers (beaconnav.engine's rule).
 FOLDER_ENGINE_DEFAULT = f"in-process below {LOCAL_CLUSTER_MIN_TASKS} recordings, else one per CPU"
@@ -141,21 +140,7 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     defaults = LocalizerConfig()
     parser.add_argument("--deployment", help="deployment.yaml (the beacons; required to run)")
     parser.add_argument("--map", help="floor plan (ROS map_server or plain YAML): walls block")
-    source = parser.add_argument_group("source (exactly one)")
-    source.add_argument("--port", help="serial port of the robot board")
-    source.add_argument(
-        "--baud",
-        type=baud_rate,
-        default=LINK_HOST_BAUD,
-        help=f"serial baud rate (default {LINK_HOST_BAUD})",
-    )
-    source.add_argument("--can-interface", help="python-can interface (socketcan, slcan, ...)")
-    source.add_argument("--can-channel", help="python-can channel (can0, /dev/ttyACM0, ...)")
-    source.add_argument("--can-base-id", type=can_id, help="CAN base id")
-    source.add_argument("--replay", help="recording or raw host-link byte file")
-    source.add_argument(
-        "--realtime", action="store_true", help="replay at recorded speed (default: flat out)"
-    )
+    source = add_source_arguments(parser)
     source.add_argument(
         "--ranges",
         help="ranges file: t_s,beacon_id,range_m[,sigma_m] (CSV with header or JSON lines)",
@@ -330,7 +315,7 @@ class _FileSource:
 
 
 def _events(args: argparse.Namespace, deployment: Deployment) -> tuple[Any, Iterable[Any]]:
-    from beaconnav.ingest import merge_odometry, open_source
+    from beaconnav.ingest import merge_odometry
     from beaconnav.ingest.external import read_odometry, read_ranges
 
     chosen = [args.port, args.can_interface, args.replay, args.ranges, args.bag]
@@ -355,16 +340,8 @@ def _events(args: argparse.Namespace, deployment: Deployment) -> tuple[Any, Iter
         source = _FileSource(bag.summary())
         events = bag.events
     else:
-        source = open_source(
-            port=args.port,
-            baudrate=args.baud,
-            can_interface=args.can_interface,
-            can_channel=args.can_channel,
-            can_base_id=args.can_base_id,
-            replay=args.replay,
-            realtime=args.realtime,
-            record=args.record,
-            known_beacon_ids=deployment.beacon_ids(),
+        source = open_source_from_args(
+            args, known_beacon_ids=deployment.beacon_ids(), record=args.record
         )
         events = source
     if args.odometry is not None:

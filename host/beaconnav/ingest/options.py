@@ -32,7 +32,10 @@ def can_id(text: str) -> int:
     return value
 
 
-def add_source_arguments(parser: argparse.ArgumentParser, replay: bool = True) -> None:
+def add_source_arguments(
+    parser: argparse.ArgumentParser, replay: bool = True
+) -> argparse._ArgumentGroup:
+    """The source options; returns their group, for a command's own further sources."""
     group = parser.add_argument_group("range source (exactly one)")
     group.add_argument("--port", help="serial port or pyserial URL (/dev/ttyACM0, COM3, loop://)")
     group.add_argument(
@@ -52,6 +55,7 @@ def add_source_arguments(parser: argparse.ArgumentParser, replay: bool = True) -
             action="store_true",
             help="replay at the recorded pace instead of as fast as possible",
         )
+    return group
 
 
 def open_source_from_args(
