@@ -14,18 +14,9 @@ import pytest
 
 from beaconnav.cli import main
 from beaconnav.ingest.recorder import Recorder
+from tests.worlds import OPEN_ROOM_MAP
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "office"
-
-PLAN = """\
-format: beaconnav-floorplan
-version: 1
-resolution_m: 0.1
-walls:
-  - [[0, 0], [8, 0], [8, 5], [0, 5], [0, 0]]
-free:
-  - [[0, 0], [8, 0], [8, 5], [0, 5]]
-"""
 
 ROUTE = """\
 format: beaconnav-path
@@ -65,7 +56,7 @@ ODOMETRY = "".join(
 
 
 def _build(root: Path) -> None:
-    (root / "plan.yaml").write_text(PLAN)
+    (root / "plan.yaml").write_text(OPEN_ROOM_MAP)
     (root / "route.yaml").write_text(ROUTE)
     (root / "deployment.yaml").write_text(DEPLOYMENT)
     (root / "candidates.yaml").write_text(CANDIDATES)

@@ -18,21 +18,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from beaconnav.ingest import ReplaySource
 from beaconnav.ingest.events import RangeEvent
 from tests.boards.sim.simrun import read_run, start_realtime_sim, static_scene, truth_time_s
 
-DEPLOYMENT = """\
-format: beaconnav-deployment
-version: 1
-model: {coverage: disc, max_range_m: 6.0}
-beacons:
-  - {id: 1, x: 0.0, y: 0.0, theta_deg: 45}
-  - {id: 2, x: 4.0, y: 0.0, theta_deg: 135}
-  - {id: 3, x: 4.0, y: 3.0, theta_deg: -135}
-  - {id: 4, x: 0.0, y: 3.0, theta_deg: -45}
-"""
 #: The robot stands at the first corner until DRIVE_FROM_S (so localize, started with the
 #: simulator, is reading before it moves), then drives the loop once at SPEED_MPS.
 LOOP_XY = [(1.4, 1.2), (2.6, 1.2), (2.6, 1.8), (1.4, 1.8), (1.4, 1.2)]
@@ -52,6 +43,16 @@ BEACONS = [
     {"id": 3, "x": 4.0, "y": 3.0, "theta_deg": -135.0},
     {"id": 4, "x": 0.0, "y": 3.0, "theta_deg": -45.0},
 ]
+#: The same beacons in the deployment file localize reads.
+DEPLOYMENT = yaml.safe_dump(
+    {
+        "format": "beaconnav-deployment",
+        "version": 1,
+        "model": {"coverage": "disc", "max_range_m": 6.0},
+        "beacons": BEACONS,
+    },
+    sort_keys=False,
+)
 
 
 def scene() -> dict[str, object]:

@@ -9,17 +9,8 @@ from pathlib import Path
 
 from beaconnav.cli import main
 from tests.boards.sim.simrun import SimRun, run_sim
+from tests.worlds import STUB_ROOM_MAP
 
-MAP = """\
-format: beaconnav-floorplan
-version: 1
-resolution_m: 0.05
-walls:
-  - [[0, 0], [8, 0], [8, 4], [0, 4], [0, 0]]
-  - [[4, 4], [4, 2.5]]
-free:
-  - [[0, 0], [8, 0], [8, 4], [0, 4]]
-"""
 # Along y = 3 the stub at x = 4 hides beacon 14 at (2, 3.9) all along, and beacon 11 at (0, 0)
 # until x = 4.8; beacon 11's 6 m disc ends at x = 5.2.
 PATH = """\
@@ -46,7 +37,7 @@ TOLERANCE_MM = 5.0
 def test_that_the_firmware_ranges_what_the_world_lets_it_hear(
     sim_binary: Path, avr_out: Path, tmp_path: Path
 ) -> None:
-    for name, text in (("map", MAP), ("path", PATH), ("deployment", DEPLOYMENT)):
+    for name, text in (("map", STUB_ROOM_MAP), ("path", PATH), ("deployment", DEPLOYMENT)):
         (tmp_path / f"{name}.yaml").write_text(text)
     scene_file = tmp_path / "scene.yaml"
     args = ["simulate", "--map", str(tmp_path / "map.yaml"), "--path", str(tmp_path / "path.yaml")]

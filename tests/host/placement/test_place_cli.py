@@ -13,6 +13,7 @@ import yaml
 
 from beaconnav.cli import main
 from beaconnav.deployment import load_deployment
+from tests.worlds import OPEN_ROOM_MAP
 
 OFFICE = Path(__file__).parents[3] / "examples" / "office"
 MAP = str(OFFICE / "office.yaml")
@@ -369,15 +370,6 @@ def test_that_no_two_beacons_are_closer_than_the_minimum_spacing(tmp_path: Path)
             assert ((a.x - b.x) ** 2 + (a.y - b.y) ** 2) ** 0.5 >= 1.5
 
 
-ROOM = """\
-format: beaconnav-floorplan
-version: 1
-resolution_m: 0.1
-walls:
-  - [[0, 0], [8, 0], [8, 5], [0, 5], [0, 0]]
-free:
-  - [[0, 0], [8, 0], [8, 5], [0, 5]]
-"""
 ROOM_ROUTE = "waypoints:\n  - {x: 1.0, y: 1.0}\n  - {x: 7.0, y: 1.0}\n  - {x: 7.0, y: 4.0}\n"
 ROOM_CANDIDATES = "mounting_points:\n" + "".join(
     f"  - {{x: {x}, y: {y}}}\n" for x, y in ((0.1, 0.1), (4, 0.1), (7.9, 0.1), (0.1, 4.9),
@@ -386,7 +378,7 @@ ROOM_CANDIDATES = "mounting_points:\n" + "".join(
 
 
 def place_in_room(tmp_path: Path, *extra: str) -> int:
-    (tmp_path / "room.yaml").write_text(ROOM)
+    (tmp_path / "room.yaml").write_text(OPEN_ROOM_MAP)
     (tmp_path / "route.yaml").write_text(ROOM_ROUTE)
     (tmp_path / "candidates.yaml").write_text(ROOM_CANDIDATES)
     return main(

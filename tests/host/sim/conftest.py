@@ -6,16 +6,7 @@ from pathlib import Path
 
 import pytest
 
-ROOM_MAP = """\
-format: beaconnav-floorplan
-version: 1
-resolution_m: 0.05
-walls:
-  - [[0, 0], [8, 0], [8, 4], [0, 4], [0, 0]]
-  - [[4, 4], [4, 2.5]]
-free:
-  - [[0, 0], [8, 0], [8, 4], [0, 4]]
-"""
+from tests.worlds import STUB_ROOM_MAP
 
 ROOM_PATH = """\
 format: beaconnav-path
@@ -47,7 +38,7 @@ def room(tmp_path: Path) -> dict[str, Path]:
         "path": tmp_path / "room-path.yaml",
         "deployment": tmp_path / "deployment.yaml",
     }
-    files["map"].write_text(ROOM_MAP)
+    files["map"].write_text(STUB_ROOM_MAP)
     files["path"].write_text(ROOM_PATH)
     files["deployment"].write_text(ROOM_DEPLOYMENT)
     return files
