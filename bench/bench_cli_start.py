@@ -13,7 +13,6 @@ eagerly, before the lazy COMMANDS table). Target (issue 8): under 0.3 s for both
 from __future__ import annotations
 
 import os
-import platform
 import resource
 import statistics
 import subprocess
@@ -21,7 +20,8 @@ import sys
 import time
 from pathlib import Path
 
-from beaconnav.fileio import write_text_atomic
+from bench.machine import machine
+from bench.notes import write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results" / "cli_start.md"
@@ -76,8 +76,8 @@ def main() -> None:
         "# CLI start time",
         "",
         f"New process each run, median of {RUNS} runs after one warm-up "
-        f"(`python -m bench.bench_cli_start`). Python {platform.python_version()}, "
-        f"{os.cpu_count()} cores, 1-minute load average {load_start:.2f} at the start and "
+        f"(`python -m bench.bench_cli_start`). Machine: {machine()}; 1-minute load average "
+        f"{load_start:.2f} at the start and "
         f"{load_end:.2f} at the end (a shared machine: wall times grow with the load, CPU "
         "times much less).",
         "",
@@ -90,7 +90,7 @@ def main() -> None:
         "shapely or networkx (tests/host/cli/test_commands.py checks that, not the time).",
         "",
     ]
-    write_text_atomic(RESULTS, "\n".join(lines))
+    write_results(RESULTS, "\n".join(lines))
     print("\n".join(lines))
 
 

@@ -13,8 +13,6 @@ runs got: on a loaded 2-core machine the wall-time speed-up is not that of an id
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import tempfile
 import time
 from dataclasses import replace
@@ -28,7 +26,8 @@ from beaconnav.localize.maps import FloorPlanMap
 from beaconnav.maps.mapio import load_map
 from beaconnav.montecarlo import RunResult, RunTask, one_run, run_tasks_for, summarise
 from beaconnav.sim.world import load_world
-from bench.notes import with_notes
+from bench.machine import machine
+from bench.notes import write_results
 from bench.tasktime import (
     TABLE_HEADER,
     JobTimes,
@@ -110,8 +109,7 @@ def main(argv: list[str] | None = None) -> None:
         f"each simulated, localised ({PARTICLES} particles, the office map) and scored; a "
         "LocalCluster of 1 and of 2 worker processes (one thread each).",
         "",
-        f"Machine: {os.cpu_count()} CPUs, {platform.machine()}, Python "
-        f"{platform.python_version()}. The machine may be shared: the 1-minute load average "
+        f"Machine: {machine()}. The machine may be shared: the 1-minute load average "
         "before and after each job is in the table. A task's *core share* is its own CPU time "
         "(`time.process_time` in the worker) over its wall time: 1.0 when it had a core to "
         "itself, lower when other processes took turns on it. *Cores used*: the tasks' CPU per "
@@ -136,7 +134,7 @@ def main(argv: list[str] | None = None) -> None:
     ]
     print(speedup, flush=True)
     out = Path(args.out)
-    out.write_text(with_notes(out, "\n".join(lines)), encoding="utf-8")
+    write_results(out, "\n".join(lines))
     print(f"wrote {out}")
 
 

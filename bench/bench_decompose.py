@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -46,7 +45,8 @@ from beaconnav.placement.decompose import (
 from beaconnav.placement.inputs import candidates_for, load_inputs, problem_for
 from beaconnav.placement.problem import PlacementProblem
 from beaconnav.placement.search import solve
-from bench.notes import with_notes
+from bench.machine import machine
+from bench.notes import write_results
 from bench.tasktime import (
     TABLE_HEADER,
     JobTimes,
@@ -299,8 +299,7 @@ def main(argv: list[str] | None = None) -> None:
         "",
         f"`python -m bench.bench_decompose --parts {args.parts} --beacons {args.beacons} "
         f"--time-limit {args.time_limit:g} --widths {args.widths}`, started {started}. "
-        f"Machine: {os.cpu_count()} CPUs, {platform.machine()}, Python "
-        f"{platform.python_version()}. **Shared with other jobs**: the 1-minute load average "
+        f"Machine: {machine()}. **Shared with other jobs**: the 1-minute load average "
         "before and after each row is given; wall times are under that load.",
         "",
     ]
@@ -308,7 +307,7 @@ def main(argv: list[str] | None = None) -> None:
 
     def write(extra: list[str]) -> None:  # after every part, so a cut-short run keeps its rows
         lines.extend(extra)
-        out.write_text(with_notes(out, "\n".join(lines)), encoding="utf-8")
+        write_results(out, "\n".join(lines))
 
     problem = warehouse_problem() if {"warehouse", "speedup"} & set(parts) else None
     if "warehouse" in parts and problem is not None:

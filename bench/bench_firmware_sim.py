@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 import os
-import platform
 import resource
 import subprocess
 import tempfile
@@ -23,9 +22,9 @@ from typing import Any
 
 import yaml
 
-from beaconnav.fileio import write_text_atomic
 from beaconnav.protocol import StreamDecoder
-from bench.notes import with_notes
+from bench.machine import machine
+from bench.notes import write_results
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "bench" / "results" / "firmware_sim.md"
@@ -113,7 +112,7 @@ def main() -> None:
         "(beacons 0.5..3 m from the robot, every noise 0), the robot's stored default schedule "
         "(beacons 1..8, 50 ms slot).",
         "",
-        f"Machine: {platform.machine()}, {os.cpu_count()} cores, load average "
+        f"Machine: {machine()}; load average "
         f"{load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} during the run "
         "(shared: the wall figures depend on it, the CPU figures much less).",
         "",
@@ -138,7 +137,7 @@ def main() -> None:
         *[f"    {row['command']}" for row in rows],
         "",
     ]
-    write_text_atomic(RESULTS, with_notes(RESULTS, "\n".join(lines)))
+    write_results(RESULTS, "\n".join(lines))
     print("\n".join(lines))
 
 

@@ -21,7 +21,6 @@ from __future__ import annotations
 import logging
 import math
 import os
-import platform
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,7 +37,8 @@ from beaconnav.localize.runner import RunStats, run_localizer
 from beaconnav.localize.sensor import RangeNoise
 from beaconnav.protocol.constants import TIMING_MIN_CYCLE_US
 from beaconnav.sim import Kidnap, SimConfig, SimRangeNoise, World, WorldRun, simulate
-from bench.notes import with_notes
+from bench.machine import machine
+from bench.notes import write_results
 
 RESULTS = Path(__file__).parent / "results" / "localize.md"
 
@@ -383,9 +383,8 @@ def main() -> None:
     lines = [
         "# Localiser benchmarks (`bench/bench_localize.py`)",
         "",
-        f"Machine: {platform.machine()}, {os.cpu_count()} cores (shared), Python "
-        f"{platform.python_version()}, numpy {np.__version__}; load average at start "
-        f"{load[0]:.2f}. Total bench time {time.perf_counter() - started:.0f} s.",
+        f"Machine: {machine(numpy=True)} (shared); load average at start {load[0]:.2f}. "
+        f"Total bench time {time.perf_counter() - started:.0f} s.",
         "",
         "## Update rate (8 beacons; predict + 8 ranges + estimate + resample when due)",
         "",
@@ -470,10 +469,7 @@ def main() -> None:
         else f"worst recovery {max(w for w in worst if w is not None):.2f} s"
     )
     lines += ["", f"- {worst_text} (target <= 10 s of simulated time).", ""]
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    from beaconnav.fileio import write_text_atomic
-
-    write_text_atomic(RESULTS, with_notes(RESULTS, "\n".join(lines)))
+    write_results(RESULTS, "\n".join(lines))
     print("\n".join(lines))
 
 

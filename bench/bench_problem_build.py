@@ -13,12 +13,12 @@ from pathlib import Path
 from typing import TypeVar
 
 from beaconnav.deployment import CoverageModel
-from beaconnav.fileio import write_text_atomic
 from beaconnav.maps.mapio import load_map
 from beaconnav.maps.paths import load_path, sample_path
 from beaconnav.maps.random_map import generate_random_map
 from beaconnav.placement.build import build_problem
 from beaconnav.placement.candidates import corner_candidates
+from bench.notes import write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 T = TypeVar("T")
@@ -75,7 +75,7 @@ def main() -> None:
         "",
     ]
     out = ROOT / "bench/results/problem_build.md"
-    write_text_atomic(out, "\n".join(lines))
+    write_results(out, "\n".join(lines))
     print("\n".join(lines))
 
 

@@ -30,6 +30,9 @@ from typing import Any
 
 import yaml
 
+from bench.machine import machine
+from bench.notes import write_results
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results" / "real_maps.md"
 MAPS = ROOT / "examples" / "maps"
@@ -148,12 +151,12 @@ def main(argv: list[str] | None = None) -> None:
     load = os.getloadavg()[0]
     text = (
         "# Placement on real ROS maps (bench/bench_real_maps.py)\n\n"
-        f"`python -m bench.bench_real_maps`; load average at the end {load:.1f} on 2 shared "
-        "cores, so wall seconds carry other people's work; CPU seconds (user + system) and "
-        "peak RSS (`ru_maxrss`) are each place child's own (`os.wait4`); load: the 1-minute "
-        "load average when that run ended.\n\n" + "\n".join(lines) + "\n"
+        f"`python -m bench.bench_real_maps`. Machine: {machine()} (shared); load average at "
+        f"the end {load:.1f}, so wall seconds carry other people's work; CPU seconds (user + "
+        "system) and peak RSS (`ru_maxrss`) are each place child's own (`os.wait4`); load: "
+        "the 1-minute load average when that run ended.\n\n" + "\n".join(lines) + "\n"
     )
-    Path(args.out).write_text(text, encoding="utf-8")
+    write_results(Path(args.out), text)
     print(f"wrote {args.out}")
 
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import os
-import platform
 import tempfile
 import time
 from collections.abc import Callable
@@ -23,14 +22,14 @@ from typing import TypeVar
 import numpy as np
 
 from beaconnav.deployment import Beacon, CoverageModel, Deployment
-from beaconnav.fileio import write_text_atomic
 from beaconnav.geometry import beacon_covers, shape_for
 from beaconnav.ingest import Event, ReplaySource
 from beaconnav.maps.mapio import load_map
 from beaconnav.maps.paths import load_path, sample_path
 from beaconnav.sim import SimConfig, SimRangeNoise, WorldRun, simulate
 from beaconnav.sim.world import World, world_from_plan, world_without_map
-from bench.notes import with_notes
+from bench.machine import machine
+from bench.notes import write_results
 
 ROOT = Path(__file__).resolve().parent.parent
 MAP = ROOT / "examples" / "office" / "office.yaml"
@@ -133,9 +132,9 @@ def main() -> None:
         [
             "# Simulator and replay speed",
             "",
-            f"`python -m bench.bench_sim`, best of {REPEATS} in CPU seconds (one core), "
-            f"{platform.machine()}, Python {platform.python_version()}, load average at start "
-            f"{load[0]:.2f}. Office example map and route, "
+            f"`python -m bench.bench_sim`, best of {REPEATS} in CPU seconds (one core). "
+            f"Machine: {machine()}; load average at start {load[0]:.2f}. "
+            "Office example map and route, "
             f"{len(deployment.beacons)} beacons on wall corners (SRF04 triangle: "
             f"{deployment.model.half_angle_deg} deg half angle, {deployment.model.max_range_m} m), "
             f"slot {config.slot_us} us (cycle {sim.cycle_us} us), odometry "
@@ -157,8 +156,7 @@ def main() -> None:
             "",
         ]
     )
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(RESULTS, with_notes(RESULTS, text))
+    write_results(RESULTS, text)
     print(text)
 
 

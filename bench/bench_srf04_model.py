@@ -46,11 +46,10 @@ from beaconnav.calibration import (
     drop_stand_outliers,
     fit_offset_scale,
 )
-from beaconnav.fileio import write_text_atomic
 from beaconnav.protocol import StreamDecoder, encode_frame
 from beaconnav.protocol.constants import ANALOG_BANDGAP_NOMINAL_mV
 from bench.bench_firmware_sim import BEACON_ELF, ROBOT_ELF, ROOT, SIM
-from bench.notes import with_notes
+from bench.notes import write_results
 
 RESULTS = ROOT / "bench" / "results" / "srf04_model.md"
 PLOT = ROOT / "bench" / "results" / "srf04_model.png"
@@ -365,7 +364,7 @@ def main() -> None:
         *[f"    {run.command}" for run in (cal_run, range_run, angle_run)],
         "",
     ]
-    write_text_atomic(RESULTS, with_notes(RESULTS, "\n".join(lines)))
+    write_results(RESULTS, "\n".join(lines))
     print("\n".join(lines))
 
 

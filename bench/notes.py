@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from beaconnav.fileio import write_text_atomic
+
 MARKER = "## Changes"
 
 
@@ -22,3 +24,10 @@ def with_notes(path: Path, generated: str) -> str:
     if start < 0:
         return generated
     return generated.rstrip("\n") + "\n" + old[start:]
+
+
+def write_results(path: Path, text: str) -> None:
+    """Write a benchmark's results file: ``text`` and the file's ``## Changes`` section, whole
+    or not at all (``beaconnav.fileio.write_text_atomic``), its directory made if missing."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(path, with_notes(path, text))

@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import platform
 import sys
 import time
 from collections.abc import Sequence
@@ -23,7 +22,6 @@ from pathlib import Path
 import numpy as np
 
 from beaconnav.deployment import Beacon, CoverageModel, Deployment, save_deployment
-from beaconnav.fileio import write_text_atomic
 from beaconnav.geometry import DiscCoverage
 from beaconnav.geometry.anchors import (
     crb_m,
@@ -55,6 +53,8 @@ from beaconnav.placement.mobility.minmax import (
     uniform_grid,
 )
 from beaconnav.placement.mobility.scenario import Scenario, load_scenario
+from bench.machine import machine
+from bench.notes import write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
@@ -707,13 +707,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     header = [
         "# The three papers, regenerated (`make bench-papers`)",
         "",
-        f"Python {platform.python_version()}, {platform.machine()}, "
-        f"{time.perf_counter() - started:.0f} s in all. Command: `python -m bench.papers "
+        f"Machine: {machine()}; {time.perf_counter() - started:.0f} s in all. "
+        f"Command: `python -m bench.papers "
         f"--runs {args.runs} --nodes {args.nodes} --sensors {args.sensors} --iterations "
         f"{args.iterations}`. Ours in bold where a paper's number stands beside it.",
         "",
     ]
-    write_text_atomic(RESULTS / "papers.md", "\n".join(header + body) + "\n")
+    write_results(RESULTS / "papers.md", "\n".join(header + body) + "\n")
     print(f"wrote {RESULTS / 'papers.md'}", file=sys.stderr)
     return 0
 

@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import logging
 import os
-import platform
 import statistics
 import sys
 import time
@@ -30,7 +29,6 @@ from pathlib import Path
 
 import numpy as np
 
-from beaconnav.fileio import write_text_atomic
 from beaconnav.maps.random_map import RandomMapSpec, generate_random_map
 from beaconnav.placement.build import build_problem
 from beaconnav.placement.problem import PlacementProblem
@@ -38,6 +36,8 @@ from beaconnav.placement.search import solve
 from beaconnav.placement.search.compiled import compile_problem
 from beaconnav.placement.search.delta import SwapState
 from beaconnav.placement.search.paper import random_placement
+from bench.machine import machine
+from bench.notes import write_results
 from tests.host.placement.support import random_problem
 
 log = logging.getLogger("bench.placement")
@@ -270,8 +270,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         f"Maps: {source}. Run: maps={args.maps}, bf_maps={args.bf_maps}, "
         f"sweep_max={args.sweep_max}, exact_maps={args.exact_maps}; "
-        f"Python {platform.python_version()} on {platform.machine()}, "
-        f"{os.cpu_count()} cores shared with other work. Paper figures are from "
+        f"Machine: {machine()}, shared with other work. Paper figures are from "
         "Allen et al., Fig. 5(d), as published (their hardware, their maps).",
         "",
     ]
@@ -280,8 +279,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     lines += exact_times(make, args.exact_maps)
     lines += sweep(make, 0, args.sweep_max)
     lines.append(f"Total benchmark time {time.perf_counter() - started:.0f} s.")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(args.out, "\n".join(lines) + "\n")
+    write_results(args.out, "\n".join(lines) + "\n")
     log.info("wrote %s", args.out)
     return 0
 
