@@ -21,15 +21,13 @@ from __future__ import annotations
 import argparse
 import os
 import re
-import subprocess
-import sys
 import tempfile
-import time
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from bench.bench_objectives import child
 from bench.machine import machine
 from bench.notes import write_results
 
@@ -70,27 +68,16 @@ SUMMARY = re.compile(
 
 def place(map_file: Path, route: Path, beacons: int, extra: list[str], out: Path) -> dict[str, Any]:
     """One ``beaconnav place`` child: its numbers, CPU / wall time and peak RSS."""
-    argv = [sys.executable, "-m", "beaconnav", "place", "--map", str(map_file), "--path",
-            str(route), "--beacons", str(beacons), "--seed", "1", "--no-progress", *extra,
-            "--out", str(out)]  # fmt: skip
-    with tempfile.TemporaryFile("w+") as stdout, tempfile.TemporaryFile("w+") as stderr:
-        wall = time.perf_counter()
-        child = subprocess.Popen(argv, stdout=stdout, stderr=stderr, text=True)
-        # wait4: this child's own rusage (peak RSS in KiB on Linux), not the children's max.
-        _, status, usage = os.wait4(child.pid, 0)
-        child.returncode = os.waitstatus_to_exitcode(status)
-        wall_s = time.perf_counter() - wall
-        stdout.seek(0)
-        stderr.seek(0)
-        out_text, err_text = stdout.read(), stderr.read()
-    if child.returncode != 0:
-        raise RuntimeError(err_text.strip() or f"exit {child.returncode}")
+    argv = ["place", "--map", str(map_file), "--path", str(route), "--beacons", str(beacons),
+            "--seed", "1", "--no-progress", *extra, "--out", str(out)]  # fmt: skip
+    usage = child(argv)  # its own CPU, wall and peak RSS (os.wait4)
+    out_text = usage.stdout
     score = yaml.safe_load(out.read_text(encoding="utf-8"))["score"]
     counts = SUMMARY.search(out_text)
     return {
-        "cpu_s": usage.ru_utime + usage.ru_stime,
-        "wall_s": wall_s,
-        "peak_rss_mb": usage.ru_maxrss / 1024.0,
+        "cpu_s": usage.cpu_s,
+        "wall_s": usage.wall_s,
+        "peak_rss_mb": usage.peak_rss_mb,
         "utility": float(score["utility"]),
         "gap": score.get("gap"),
         "route": score.get("route"),
