@@ -19,7 +19,7 @@ import highspy
 import numpy as np
 
 from beaconnav._types import BoolArray, IntArray
-from beaconnav.placement.exact import _new_highs, _run_interruptibly
+from beaconnav.placement.exact import _new_highs, _Rows, _run_interruptibly
 from beaconnav.placement.route_model import RouteProblem
 from beaconnav.placement.search.route import fill_placement
 
@@ -62,18 +62,10 @@ def solve_blind(
     prefix = np.zeros((useful.size, covers.shape[1] + 1), dtype=np.int32)
     np.cumsum(covers[useful], axis=1, out=prefix[:, 1:])
     inf = highspy.kHighsInf
-    row_lo: list[float] = []
-    row_hi: list[float] = []
-    starts: list[int] = []
-    index: list[int] = []
-    value: list[float] = []
+    rows = _Rows()
 
     def add_row(cols: IntArray, lo: float, hi: float) -> None:
-        starts.append(len(index))
-        index.extend(int(c) for c in cols)
-        value.extend([1.0] * len(cols))
-        row_lo.append(lo)
-        row_hi.append(hi)
+        rows.add(cols.tolist(), [1.0] * len(cols), lo, hi)
 
     add_row(np.arange(useful.size), -inf, float(n))
     for j, e in windows(rp.length_m, max_blind_m):
@@ -91,12 +83,7 @@ def solve_blind(
     for a_i, b_i in zip(*np.nonzero(np.triu(sub, 1)), strict=True):
         pair = [members[int(points[a_i])], members[int(points[b_i])]]
         add_row(np.concatenate(pair), -inf, 1.0)
-    highs = _new_highs()
-    highs.setOptionValue("output_flag", False)
-    highs.setOptionValue("random_seed", 0)
-    highs.setOptionValue("threads", 1)
-    if time_limit_s is not None:
-        highs.setOptionValue("time_limit", max(0.01, float(time_limit_s)))
+    highs = _new_highs(time_limit_s)
     k = useful.size
     highs.addVars(k, np.zeros(k), np.ones(k))
     highs.changeColsIntegrality(
@@ -105,15 +92,7 @@ def solve_blind(
     heard_m = covers[useful].astype(np.float64) @ rp.length_m
     highs.changeColsCost(k, np.arange(k, dtype=np.int32), heard_m)
     highs.changeObjectiveSense(highspy.ObjSense.kMaximize)
-    highs.addRows(
-        len(row_lo),
-        np.asarray(row_lo),
-        np.asarray(row_hi),
-        len(index),
-        np.asarray(starts, dtype=np.int32),
-        np.asarray(index, dtype=np.int32),
-        np.asarray(value),
-    )
+    rows.add_to(highs)
     _run_interruptibly(highs)
     status = highs.getModelStatus()
     if status == highspy.HighsModelStatus.kInfeasible:

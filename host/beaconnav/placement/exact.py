@@ -281,19 +281,8 @@ def milp_optimum(
     lower = np.zeros(n_cols)
     upper = np.ones(n_cols)
 
-    row_lo: list[float] = []
-    row_hi: list[float] = []
-    starts: list[int] = []
-    index: list[int] = []
-    value: list[float] = []
-
-    def add_row(cols: Sequence[int], coefs: Sequence[float], lo: float, hi: float) -> None:
-        starts.append(len(index))
-        index.extend(int(c) for c in cols)
-        value.extend(float(v) for v in coefs)
-        row_lo.append(lo)
-        row_hi.append(hi)
-
+    rows = _Rows()
+    add_row = rows.add
     inf = highspy.kHighsInf
     add_row(range(nz), [1.0] * nz, -inf, float(n))
     loc = cp.location[cand]
@@ -328,12 +317,7 @@ def milp_optimum(
             ]
             add_row([int(ys[t]), *members], [1.0, *([-1.0] * len(members))], -inf, 0.0)
 
-    highs = _new_highs()
-    highs.setOptionValue("output_flag", False)
-    highs.setOptionValue("random_seed", 0)
-    highs.setOptionValue("threads", 1)
-    if time_limit_s is not None:
-        highs.setOptionValue("time_limit", max(0.01, float(time_limit_s)))
+    highs = _new_highs(time_limit_s)
     highs.setOptionValue("mip_rel_gap", 1e-9)
     highs.setOptionValue("mip_abs_gap", 1e-9)
     highs.addVars(n_cols, lower, upper)
@@ -350,15 +334,7 @@ def milp_optimum(
         np.full(len(integer_cols), highspy.HighsVarType.kInteger),
     )
     highs.changeColsCost(n_cols, np.arange(n_cols, dtype=np.int32), cost)
-    highs.addRows(
-        len(row_lo),
-        np.asarray(row_lo),
-        np.asarray(row_hi),
-        len(index),
-        np.asarray(starts, dtype=np.int32),
-        np.asarray(index, dtype=np.int32),
-        np.asarray(value),
-    )
+    rows.add_to(highs)
     highs.changeObjectiveSense(highspy.ObjSense.kMaximize)
     if incumbent is not None:
         start = _start_solution(cp, list(incumbent), cand, col_of, samples, n_cols, ns)
@@ -407,7 +383,7 @@ def milp_optimum(
         nz,
         cp.n_candidates,
         ns,
-        len(row_lo),
+        len(rows.lo),
         time.perf_counter() - started,
         highs.modelStatusToString(status),
     )
@@ -440,8 +416,39 @@ def _run_interruptibly(highs: Any) -> None:
         raise
 
 
-def _new_highs() -> Any:
-    """A HiGHS instance, without the copyright banner it prints to stdout when created.
+class _Rows:
+    """Constraint rows ``lo <= sum(coefs * x[cols]) <= hi``, gathered (sparse, row-wise) for
+    one HiGHS ``addRows`` call."""
+
+    def __init__(self) -> None:
+        self.lo: list[float] = []
+        self.hi: list[float] = []
+        self.starts: list[int] = []
+        self.index: list[int] = []
+        self.value: list[float] = []
+
+    def add(self, cols: Sequence[int], coefs: Sequence[float], lo: float, hi: float) -> None:
+        self.starts.append(len(self.index))
+        self.index.extend(int(c) for c in cols)
+        self.value.extend(float(v) for v in coefs)
+        self.lo.append(lo)
+        self.hi.append(hi)
+
+    def add_to(self, highs: Any) -> None:
+        highs.addRows(
+            len(self.lo),
+            np.asarray(self.lo),
+            np.asarray(self.hi),
+            len(self.index),
+            np.asarray(self.starts, dtype=np.int32),
+            np.asarray(self.index, dtype=np.int32),
+            np.asarray(self.value),
+        )
+
+
+def _new_highs(time_limit_s: float | None) -> Any:
+    """A quiet, seeded, one-thread HiGHS instance with ``time_limit_s`` (None: no limit), made
+    without the copyright banner it prints to stdout when created.
 
     The banner is written by the C++ library to file descriptor 1, where it would end up in a
     command's output (``--json``, pipes), so fd 1 points at /dev/null while it is made.
@@ -455,6 +462,11 @@ def _new_highs() -> Any:
     finally:
         os.dup2(saved, 1)
         os.close(saved)
+    highs.setOptionValue("output_flag", False)
+    highs.setOptionValue("random_seed", 0)
+    highs.setOptionValue("threads", 1)
+    if time_limit_s is not None:
+        highs.setOptionValue("time_limit", max(0.01, float(time_limit_s)))
     return highs
 
 
