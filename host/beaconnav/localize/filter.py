@@ -21,7 +21,9 @@ taken relative to the peak of its Gaussian, 1 / (sqrt(2 pi) sigma), so that a lo
 a wide sigma and a short precise one count alike: a well-tracked robot has an average near
 exp(-1/2) whatever it ranges to. The averages alone fire on noise when each update holds one
 range (a radio source), so injection also needs the belief to be lost (:meth:`lost`): enough
-recent updates whose ranges it explained no better than an outlier, from two beacons or more.
+recent updates whose ranges it explained no better than an outlier, from two beacons or more;
+and the proposal may return fewer particles than asked, or none (the runner's draws only
+candidates that explain the recent ranges better than the set does), which are all replaced.
 Both averages start at 0 and are bias-corrected (divided by the weight gathered so far), so
 neither depends on how well the start was known.
 
@@ -742,12 +744,15 @@ class ParticleFilter:
             if fraction > 0.0:
                 injected = int(self.rng.binomial(count, fraction))
                 if injected:
-                    chosen = self.rng.integers(0, count, injected)
                     fresh = (
                         proposal(injected, self.rng)
                         if proposal is not None
                         else self.uniform_poses(injected)
                     )
+                    # The proposal may find nothing that explains the ranges better than
+                    # the set does (then the set is not lost: nothing is replaced).
+                    injected = len(fresh)
+                    chosen = self.rng.integers(0, count, injected)
                     state[:, chosen] = fresh.T
             self.state = state
             self.log_w = np.zeros(count)

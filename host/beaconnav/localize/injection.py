@@ -18,6 +18,17 @@ With three or more consistent ranges the weight concentrates where the annuli cr
 lateration solutions, both of a mirror pair); with one or two it spreads along the arcs, which
 is exactly what those ranges know. Only with no recent range at all does it fall back to
 uniform free space.
+
+Given the current set (``incumbent``, a weighted sample of its positions), a candidate is
+kept only if it explains the ranges being judged (the runner's: those of the updates that
+the filter's lost test looked at, so none from before a kidnap) clearly better than the set
+does: its score (the same robust sum) above the sample's median score by ``margin`` (by
+default one range's worth, log(1 / floor): a candidate must explain at least one more of
+them than the set). While
+the set tracks, a burst of outliers leaves it explaining every good range and no candidate
+explains more (the outliers' annuli do not meet at one point with the good ones'), so nothing
+is drawn; after a kidnap the set explains none of them and the candidates near the truth all.
+With no candidate left the draw is empty.
 """
 
 from __future__ import annotations
@@ -42,6 +53,30 @@ class RecentRange:
     t_s: float
 
 
+def consistency_scores(
+    points: FloatArray,
+    recent: Sequence[RecentRange],
+    now_s: float,
+    beacons: BeaconTable,
+    height_m: FloatArray | None = None,
+    motion_m_per_s: float = 0.5,
+    floor: float = 1e-3,
+) -> FloatArray:
+    """How well each of ``points`` (``(m, 2)``) explains all ``recent`` ranges: the sum over
+    them of log(exp(-z^2 / 2) + floor), z the range's residual in its sigma widened by the
+    motion possible since it was taken. 0 per range explained, about log(floor) per range
+    not."""
+    log_weight = np.zeros(len(points))
+    for r in recent:
+        height = 0.0 if height_m is None else float(height_m[r.index])
+        sigma = math.hypot(r.sigma_m, motion_m_per_s * max(now_s - r.t_s, 0.0))
+        dx = points[:, 0] - beacons.x_m[r.index]
+        dy = points[:, 1] - beacons.y_m[r.index]
+        z = (r.range_m - np.sqrt(dx * dx + dy * dy + height * height)) / sigma
+        log_weight += np.log(np.exp(-0.5 * z * z) + floor)
+    return log_weight
+
+
 def annulus_poses(
     recent: Sequence[RecentRange],
     now_s: float,
@@ -53,8 +88,13 @@ def annulus_poses(
     motion_m_per_s: float = 0.5,
     candidates_per_particle: int = 4,
     floor: float = 1e-3,
+    incumbent: FloatArray | None = None,
+    judged: Sequence[RecentRange] | None = None,
+    margin: float | None = None,
 ) -> FloatArray:
-    """``(count, 3)`` poses drawn from the annuli of ``recent`` ranges (see module doc)."""
+    """``(count, 3)`` poses drawn from the annuli of ``recent`` ranges (see module doc);
+    ``(0, 3)`` when ``incumbent`` (``(k, 2)`` positions of the current set, drawn by weight)
+    explains the ``judged`` ranges (default: ``recent``) as well as any candidate."""
     if not recent:
         xy = free_space.sample(count, rng)
         return np.column_stack((xy, rng.uniform(-math.pi, math.pi, count)))
@@ -71,16 +111,27 @@ def annulus_poses(
     radius = np.abs(horizontal[which] + sigma[which] * rng.standard_normal(total))
     bearing = rng.uniform(-math.pi, math.pi, total)
     points = centres[which] + radius[:, None] * np.column_stack((np.cos(bearing), np.sin(bearing)))
-    log_weight = np.zeros(total)
-    for k in range(len(recent)):
-        predicted = np.sqrt(np.sum((points - centres[k]) ** 2, axis=1) + heights[k] ** 2)
-        z = (measured[k] - predicted) / sigma[k]
-        log_weight += np.log(np.exp(-0.5 * z * z) + floor)
+    log_weight = consistency_scores(points, recent, now_s, beacons, height_m, motion_m_per_s, floor)
     free = free_space.area.is_free(points)
     if not free.any():
+        if incumbent is not None:
+            return np.zeros((0, 3))
         xy = free_space.sample(count, rng)
         return np.column_stack((xy, rng.uniform(-math.pi, math.pi, count)))
     log_weight[~free] = -np.inf
+    if incumbent is not None and len(incumbent):
+        basis = recent if judged is None else judged
+        held = consistency_scores(incumbent, basis, now_s, beacons, height_m, motion_m_per_s, floor)
+        needed = float(np.median(held)) + (math.log(1.0 / floor) if margin is None else margin)
+        if judged is not None:
+            scores = consistency_scores(
+                points, basis, now_s, beacons, height_m, motion_m_per_s, floor
+            )
+        else:
+            scores = log_weight
+        log_weight[scores <= needed] = -np.inf
+        if not np.isfinite(log_weight).any():
+            return np.zeros((0, 3))
     weights = np.exp(log_weight - np.max(log_weight))
     weights /= weights.sum()
     chosen = points[systematic(weights, count, rng)]

@@ -38,14 +38,16 @@ ranges of three or more beacons within ``lateration_window_s`` agree on a positi
 lateration solutions (both of them when the geometry allows a mirror image).
 
 Injection (augmented MCL, in the filter) draws from the annuli of the ranges heard within
-``recent_window_s`` (:mod:`beaconnav.localize.injection`), never uniformly while ranges come in.
+``recent_window_s`` (:mod:`beaconnav.localize.injection`), never uniformly while ranges come in,
+and only where a candidate explains the ranges of the updates the lost test judged clearly
+better than the current set does: an outlier burst while tracking injects nothing.
 """
 
 from __future__ import annotations
 
 import logging
 import math
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -67,6 +69,7 @@ from beaconnav.localize.injection import RecentRange, annulus_poses
 from beaconnav.localize.lateration import LaterationResult, laterate_all
 from beaconnav.localize.maps import LocalizerMap
 from beaconnav.localize.motion import OdometryNoise, accumulate
+from beaconnav.localize.resample import systematic
 from beaconnav.protocol import TimeoutReason
 
 log = logging.getLogger(__name__)
@@ -204,6 +207,9 @@ MOTION_PIECE_M = 1.0
 MOTION_PIECE_RAD = 0.5
 #: Heading random walk between updates of a run without odometry (rad per second).
 NO_ODOMETRY_TURN_RAD_PER_S = 1.0
+#: How many positions of the current set (drawn by weight) injection's candidates are
+#: scored against (their median score, :func:`beaconnav.localize.injection.annulus_poses`).
+INCUMBENT_SAMPLE = 256
 
 
 class PendingMotion:
@@ -300,6 +306,8 @@ class Localizer:
         self._misses_while_visible: Counter[int] = Counter()
         #: Latest range per beacon index (for lateration and the injection annuli).
         self._recent: dict[int, RecentRange] = {}
+        #: Times of the latest updates with ranges, as many as the filter's lost test sees.
+        self._range_update_times: deque[float] = deque(maxlen=self.config.inject_window_updates)
         self._z_max_m = self.config.ranges.z_max_m
         self._calibration = deployment.calibration
         #: Time of the last estimate handed out (rate_hz coasting starts after it).
@@ -445,6 +453,8 @@ class Localizer:
                     log.info("beacon %d answers again", beacon_id)
             else:
                 self._timeout(first)
+        if range_count:
+            self._range_update_times.append(self._batch_t_s)
         proposal = self._proposal() if range_count else None
         before = pf.resample_count
         estimate = pf.finish_update(self._batch_t_s, proposal)
@@ -553,8 +563,15 @@ class Localizer:
     def _proposal(self) -> InjectionProposal:
         recent = self._recent_ranges(self.options.recent_window_s)
         now_s = self._batch_t_s
+        # The ranges the lost test judged: candidates must explain them better than the set.
+        since_s = self._range_update_times[0] if self._range_update_times else now_s
+        judged = [r for r in recent if r.t_s >= since_s]
 
         def propose(count: int, rng: np.random.Generator) -> FloatArray:
+            # Where the set is now (a weighted sample): candidates must explain the recent
+            # ranges better than it does (injection's module doc).
+            pf = self.filter
+            held = pf.poses[systematic(pf.weights(), INCUMBENT_SAMPLE, rng), :2]
             return annulus_poses(
                 recent,
                 now_s,
@@ -564,6 +581,8 @@ class Localizer:
                 rng,
                 height_m=self._heights,
                 motion_m_per_s=self.options.motion_m_per_s,
+                incumbent=held,
+                judged=judged,
             )
 
         return propose

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from localize_helpers import ring_deployment_8, world_run
 
 from beaconnav.ingest.events import Event, OdometryEvent, RangeEvent, StatusEvent, TimeoutEvent
 from beaconnav.localize.filter import LocalizerConfig, PoseEstimate
-from beaconnav.localize.runner import RunStats, run_localizer
+from beaconnav.localize.runner import Localizer, RunStats, run_localizer
 from beaconnav.protocol import TimeoutReason
 from beaconnav.sim import Kidnap, SimRangeNoise, WorldRun
 
@@ -109,3 +110,55 @@ def test_that_a_kidnapped_robot_is_found_again() -> None:
     found = errors[times > 13.0]  # found again within 5 s
     assert found.max() < 0.1
     assert np.median(found) < 0.02
+
+
+def _outlier_burst(events: list[Event], first: int, count: int, seed: int) -> list[Event]:
+    """Every other one of ``count`` ranges from the ``first``-th on made 0.8-1.5 m wrong."""
+    rng = np.random.default_rng(seed)
+    ranges = [k for k, e in enumerate(events) if isinstance(e, RangeEvent)]
+    burst = list(events)
+    for k in ranges[first : first + count : 2]:
+        event = burst[k]
+        assert isinstance(event, RangeEvent)
+        error_m = float(rng.choice([-1.0, 1.0])) * rng.uniform(0.8, 1.5)
+        burst[k] = replace(event, range_m=event.range_m + error_m)
+    return burst
+
+
+def test_that_an_outlier_burst_while_tracking_does_not_inject() -> None:
+    # Half of 16 ranges in a row (from 8 beacons) 0.8-1.5 m wrong while the filter tracks:
+    # the lost test fires and the likelihood averages drop enough to replace particles, but
+    # the set explains every good range and no annulus candidate explains more, so nothing
+    # is injected. (Before, the annuli of the outliers put injected particles up to 1.6 m off
+    # and the estimate jumped 140 mm on this run.)
+    deployment = ring_deployment_8()
+    run = world_run(deployment, SQUARE_ROUTE, seed=6)
+    events = _outlier_burst(run.events(), first=120, count=16, seed=8)
+    localizer = Localizer(deployment, None, CONFIG, seed=7, initial_pose=tuple(run.true_poses[0]))
+    estimates, would_inject = [], 0
+    for event in events:
+        estimate = localizer.feed(event)
+        if estimate is not None:
+            estimates.append(estimate)
+            pf = localizer.filter
+            would_inject += pf.inject_fraction() >= pf.config.min_inject_fraction
+    assert would_inject >= 3  # the burst looks like a kidnap to the averages
+    assert localizer.stats.injected_particles == 0
+    assert _errors(run, estimates).max() < 0.02
+
+
+def test_that_a_kidnapped_robot_is_found_again_within_10_updates() -> None:
+    # Carried 2 m without odometry: after 10 updates (0.5 s of pings) the estimate is
+    # within 5 cm of the truth and stays there.
+    deployment = ring_deployment_8()
+    run = world_run(deployment, SQUARE_ROUTE, seed=6, kidnap=Kidnap(at_s=8.0, offset_m=(0.0, 2.0)))
+    estimates = list(
+        run_localizer(
+            run.events(), deployment, config=CONFIG, seed=7, initial_pose=tuple(run.true_poses[0])
+        )
+    )
+    times = np.array([e.t_s for e in estimates])
+    after = _errors(run, estimates)[times > 8.0]
+    assert after[0] > 1.0  # it really was lost
+    still_lost = np.flatnonzero(after >= 0.05)
+    assert still_lost[-1] + 1 <= 10
