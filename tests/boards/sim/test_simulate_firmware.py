@@ -11,13 +11,14 @@ import pytest
 
 from beaconnav.cli import main
 from beaconnav.protocol import StreamDecoder
-from tests.boards.sim.test_world_scene import DEPLOYMENT, MAP, PATH
+from tests.boards.sim.test_world_scene import DEPLOYMENT, PATH
+from tests.worlds import STUB_ROOM_MAP
 
 TOLERANCE_MM = 5.0
 
 
 def write_inputs(directory: Path) -> list[str]:
-    for name, text in (("map", MAP), ("path", PATH), ("deployment", DEPLOYMENT)):
+    for name, text in (("map", STUB_ROOM_MAP), ("path", PATH), ("deployment", DEPLOYMENT)):
         (directory / f"{name}.yaml").write_text(text)
     return [
         *("--map", str(directory / "map.yaml"), "--path", str(directory / "path.yaml")),
