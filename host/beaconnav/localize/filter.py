@@ -729,7 +729,9 @@ class ParticleFilter:
         # log p(this update's measurements | the past): the chain rule over its measurements.
         self._track_likelihood(log_sum_before - self._log_sum)
         estimate = self.estimate(t_s, weights)
-        fraction = self.inject_fraction()
+        # Only an update with ranges can say where to inject (a timeout-only one has no
+        # annuli: its proposal would be uniform over the map, while the set may be tracking).
+        fraction = self.inject_fraction() if self.last_range_evidence is not None else 0.0
         injected = 0
         if fraction < self.config.min_inject_fraction:
             fraction = 0.0

@@ -161,6 +161,22 @@ def test_that_one_biased_beacon_does_not_inject_but_a_kidnap_does() -> None:
     assert sum(_range_update(pf, k % 4, offset_m=2.0) for k in range(12)) > 0
 
 
+def test_that_an_update_with_only_timeouts_never_injects() -> None:
+    # A timeout has no annulus to draw from: injecting then meant a uniform draw over the
+    # map, and between two range updates of a filter that looked lost for a moment (an
+    # outlier burst) it put 1616 particles anywhere and the estimate 1.3 m off
+    # (bench_localize, outlier row, world seed 114).
+    pf = _tracked()
+    assert sum(_range_update(pf, k % 4) for k in range(200)) == 0
+    for k in range(12):  # every beacon 2 m off (a kidnap), until a range would inject
+        _range_update(pf, k % 4, offset_m=2.0)
+        if pf.inject_fraction() >= pf.config.min_inject_fraction:
+            break
+    assert pf.inject_fraction() >= pf.config.min_inject_fraction
+    pf.update_miss(0)
+    assert pf.finish_update(0.0).injected == 0
+
+
 def _long_term_average(start: tuple[float, float], covariance: np.ndarray, seed: int) -> float:
     """w_slow after 400 one-range updates of a static robot at (1, 1.5), with process noise."""
     deployment = ring_deployment(
