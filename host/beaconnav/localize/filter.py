@@ -49,6 +49,18 @@ per-particle form on the Plaza runs and the simulated worlds it is as accurate (
 the echo tail kept at the range's scale, no longer drifts with NLOS echoes):
 bench/results/baselines.md.
 
+Offsets only where the data demand them. Shared by the set, theta cannot hold the
+correlation between a particle's path and the offsets: estimated all along, the offsets took
+up pose error early on (a scale and a common offset trading along the ranges' spread, NLOS
+echoes, a beacon mounted elsewhere), and the set then tracked that for good (1.2-2.5x
+iSAM2's RMSE on the simulated worlds with nothing to calibrate). So an offset estimated to
+within ``offset_zero_sigmas`` range sigmas of 0 (known to half a sigma) is taken as 0:
+theta conditioned on it, which also moves what correlates with it (the scale). A beacon's
+offset is estimated again once the median of its recent residuals is far from 0 and their
+spread small (a constant offset); an estimated offset whose residuals spread widely (a
+beacon not where the deployment says: the error depends on where the robot is) is dropped,
+and the robust likelihood takes that beacon's ranges as outliers.
+
 KLD-sampling (Fox 2003) optionally adapts the particle count: the resampled set is as large
 as needed for the KL divergence between sample and true posterior to stay below
 ``kld_epsilon`` with probability ``kld_quantile`` on a (x, y, theta) histogram.
@@ -65,7 +77,7 @@ from typing import Any
 import numpy as np
 from scipy.special import ndtri
 
-from beaconnav._types import Float32Array, FloatArray, IndexArray, UInt8Array
+from beaconnav._types import BoolArray, Float32Array, FloatArray, IndexArray, UInt8Array
 from beaconnav.geometry import wrap_angle
 from beaconnav.localize.coverage import BeaconTable, Visibility
 from beaconnav.localize.maps import FreeSpaceSampler, LocalizerMap
@@ -134,7 +146,25 @@ class LocalizerConfig:
     # Self-calibration (range scale and per-beacon offsets, one estimate for the set).
     calibrate: bool = False
     scale_prior_sigma: float = 0.1
-    offset_prior_sigma_m: float = 0.1
+    #: The board applies the offset it was configured with, so the host's is a residual:
+    #: a few centimetres (an SRF04 burst detected a cycle late is 8.6 mm). 0.1 let early
+    #: NLOS echoes and a moved beacon's ranges into the offsets (bench/results/baselines.md).
+    offset_prior_sigma_m: float = 0.03
+    #: Offsets only where the data demand them (module doc). A beacon's estimated offset
+    #: within ``offset_zero_sigmas`` range sigmas of 0, known to half a sigma, is taken as
+    #: 0 (theta conditioned on it) and no longer estimated; such an offset is estimated again
+    #: (prior 0 +- offset_prior_sigma_m) once the median of the beacon's last
+    #: ``offset_window_ranges`` residuals is ``offset_unlock_sigmas`` sigmas or more from 0
+    #: and their spread (1.4826 MAD) is within ``offset_spread_sigmas``: a constant offset.
+    #: An estimated offset whose residuals spread by more than ``offset_drop_sigmas`` (a
+    #: beacon mounted elsewhere than the deployment says: the error depends on where the
+    #: robot is) is dropped (0, not estimated), and the robust likelihood takes its ranges
+    #: as outliers. offset_zero_sigmas 0: every offset estimated all along.
+    offset_zero_sigmas: float = 1.0
+    offset_unlock_sigmas: float = 1.5
+    offset_spread_sigmas: float = 1.5
+    offset_drop_sigmas: float = 3.0
+    offset_window_ranges: int = 30
 
     @property
     def slip_probability(self) -> float:
@@ -155,6 +185,8 @@ class LocalizerConfig:
             raise ValueError("odometry_slip_probability must be in [0, 1], slip sigma >= 0")
         if self.inject_window_updates < 1 or self.inject_min_inconsistent < 0:
             raise ValueError("inject_window_updates must be >= 1, inject_min_inconsistent >= 0")
+        if self.offset_window_ranges < 2 or self.offset_zero_sigmas < 0.0:
+            raise ValueError("offset_window_ranges must be >= 2, offset_zero_sigmas >= 0")
 
 
 #: odometry_slip_probability when it is None and the filter calibrates (Plaza1: max error
@@ -233,6 +265,10 @@ class ParticleFilter:
         #: each beacon index), one for the whole set; empty unless ``config.calibrate``.
         self.calib_mean: FloatArray = np.zeros(0)
         self.calib_cov: FloatArray = np.zeros((0, 0))
+        #: Per beacon index: is its offset estimated (``offset_zero_sigmas``), and its recent
+        #: residuals against the calibrated distance to the set's mean.
+        self.offset_free: BoolArray = np.zeros(0, dtype=bool)
+        self._offset_residuals: list[deque[float]] = []
         if config.calibrate:
             self.calib_mean, self.calib_cov = self._calibration_prior()
         self.log_w = np.zeros(config.n_particles)
@@ -276,12 +312,65 @@ class ParticleFilter:
         return view
 
     def _calibration_prior(self) -> tuple[FloatArray, FloatArray]:
+        """theta's prior (every offset estimated), and each beacon's residual window."""
         dimension = 1 + len(self.beacons)
         mean = np.zeros(dimension)
         mean[0] = 1.0
         variances = np.full(dimension, self.config.offset_prior_sigma_m**2)
         variances[0] = self.config.scale_prior_sigma**2
+        self.offset_free = np.ones(len(self.beacons), dtype=bool)
+        window = self.config.offset_window_ranges
+        self._offset_residuals = [deque(maxlen=window) for _ in range(len(self.beacons))]
         return mean, np.diag(variances)
+
+    def _select_offset(self, index: int, residual_m: float, sigma_m: float) -> None:
+        """Offsets only where the data demand them (``offset_zero_sigmas``)."""
+        cfg = self.config
+        if cfg.offset_zero_sigmas <= 0.0:
+            return
+        column = 1 + index
+        mean, cov = self.calib_mean, self.calib_cov
+        recent = self._offset_residuals[index]
+        recent.append(residual_m)
+        full = len(recent) == cfg.offset_window_ranges
+        median = spread = 0.0
+        if full:
+            values = np.fromiter(recent, dtype=np.float64, count=len(recent))
+            median = float(np.median(values))
+            spread = 1.4826 * float(np.median(np.abs(values - median)))
+        if self.offset_free[index]:
+            variance = float(cov[column, column])
+            if abs(mean[column]) <= cfg.offset_zero_sigmas * sigma_m and variance <= (
+                0.25 * sigma_m * sigma_m
+            ):
+                # Take it as 0: theta conditioned on offset_b = 0 (a noiseless
+                # pseudo-measurement), which also moves whatever correlates with it.
+                gain = cov[:, column] / variance
+                mean -= gain * mean[column]
+                cov -= np.multiply.outer(gain, cov[column, :])
+                self._fix_offset(index)
+            elif full and spread > cfg.offset_drop_sigmas * sigma_m:
+                # No constant offset explains it: dropped, not conditioned on (the offset it
+                # had absorbed is no evidence about the scale).
+                self._fix_offset(index)
+        elif (
+            full
+            and abs(median) >= cfg.offset_unlock_sigmas * sigma_m
+            and spread <= cfg.offset_spread_sigmas * sigma_m
+        ):
+            mean[column] += median
+            cov[column, column] = cfg.offset_prior_sigma_m**2
+            self.offset_free[index] = True
+            recent.clear()
+
+    def _fix_offset(self, index: int) -> None:
+        """Offset ``index`` no longer estimated: 0, uncorrelated, zero variance."""
+        column = 1 + index
+        self.calib_mean[column] = 0.0
+        self.calib_cov[column, :] = 0.0
+        self.calib_cov[:, column] = 0.0
+        self.offset_free[index] = False
+        self._offset_residuals[index].clear()
 
     def _reset(self, poses: FloatArray) -> None:
         self.state = np.ascontiguousarray(np.asarray(poses, dtype=np.float64).T)
@@ -521,6 +610,8 @@ class ParticleFilter:
         # probability that the range is a hit there.
         weights = np.exp((self.log_w - float(np.max(self.log_w))).astype(f32))
         prior_sum = float(weights.sum())
+        # The residual against the set before this range, outliers and all.
+        self._select_offset(index, float(np.einsum("i,i", weights, residual)) / prior_sum, sigma_m)
         weights *= hit / density
         weights_sum = float(weights.sum())
         hit_probability = weights_sum / prior_sum

@@ -6,12 +6,13 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 from localize_helpers import ring_deployment_8, world_run
 
-from beaconnav.deployment import RangeCalibration, load_deployment, save_deployment
+from beaconnav.deployment import Deployment, RangeCalibration, load_deployment, save_deployment
 from beaconnav.ingest.events import Event, OdometryEvent, RangeEvent
 from beaconnav.localize.calibration import compose, correct_ranges, distort_ranges
 from beaconnav.localize.filter import LocalizerConfig
@@ -24,6 +25,9 @@ from beaconnav.sim import SimRangeNoise, WorldRun
 GOOD_ODOMETRY = OdometryNoise(alpha1=0.001, alpha2=0.0001, alpha3=0.0001, alpha4=0.0001)
 OFFSETS_M = {1: 0.05, 2: -0.03, 3: 0.0, 4: 0.08, 5: -0.05, 6: 0.02, 7: 0.0, 8: 0.04}
 SEVEN_PERCENT_LONG = RangeCalibration(1.07, OFFSETS_M)
+#: The simulated odometry has no slips, and the calibrating filter is told so (as the bench
+#: tells it): its heavy-tailed motion model is another matter than calibration.
+NO_SLIPS: dict[str, Any] = {"odometry_slip_probability": 0.0}
 
 
 def _run(loops: int, seed: int = 1, ranges: SimRangeNoise | None = None) -> WorldRun:
@@ -38,17 +42,24 @@ def _run(loops: int, seed: int = 1, ranges: SimRangeNoise | None = None) -> Worl
 
 
 def _track(
-    run: WorldRun, events: list[Event], calibrate: bool, scale_sigma: float = 0.0
+    run: WorldRun,
+    events: list[Event],
+    calibrate: bool,
+    scale_sigma: float = 0.0,
+    told: Deployment | None = None,
+    **settings: Any,
 ) -> tuple[Localizer, float]:
     config = LocalizerConfig(
         n_particles=1000,
         calibrate=calibrate,
         ranges=RangeNoise(sigma0_m=0.01, sigma_per_m=0.0, z_max_m=10.0, scale_sigma=scale_sigma),
         odometry=GOOD_ODOMETRY,
+        **settings,
     )
     start = run.poses_at([0.0])[0]
+    deployment = ring_deployment_8() if told is None else told
     localizer = Localizer(
-        ring_deployment_8(), config=config, seed=2, initial_pose=(start[0], start[1], start[2])
+        deployment, config=config, seed=2, initial_pose=(start[0], start[1], start[2])
     )
     errors = []
     for event in events:
@@ -62,7 +73,10 @@ def _track(
 def test_that_seven_percent_long_ranges_are_calibrated_to_within_one_percent() -> None:
     run = _run(loops=3)  # about 100 s of driving
     events = list(distort_ranges(run.events(), SEVEN_PERCENT_LONG))
-    calibrated, calibrated_rmse = _track(run, events, calibrate=True)
+    # Told the odometry has no slips (it has none). With slips on, 1000 particles: scale
+    # 1.0762, RMSE 17.8 mm, beacon 7's offset -0.032 m (true 0; 7.0 mm and -0.007 m when
+    # every offset was estimated all along with a 0.1 m prior).
+    calibrated, calibrated_rmse = _track(run, events, calibrate=True, **NO_SLIPS)
     mean, covariance = calibrated.filter.calibration_estimate()
     assert abs(mean[0] - 1.07) < 0.01 * 1.07
     assert math.sqrt(covariance[0, 0]) < 0.01
@@ -83,6 +97,49 @@ def test_that_one_sided_nlos_echoes_do_not_pull_the_scale_long(seed: int) -> Non
     localizer, _rmse = _track(run, run.events(), calibrate=True)
     mean, _covariance = localizer.filter.calibration_estimate()
     assert abs(mean[0] - 1.0) < 0.005
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_that_with_nothing_to_calibrate_the_calibrating_filter_is_as_accurate_as_the_plain_one(
+    seed: int,
+) -> None:
+    # No scale error, no offsets. Estimated all along (offset_zero_sigmas 0), the offsets
+    # took up some pose error early on, which the set then tracked for good: 0.95x / 1.46x
+    # the plain filter's RMSE on seeds 0 / 1. Offsets known to be near 0 are taken as 0:
+    # 0.86x / 0.96x.
+    run = _run(loops=3, seed=seed)
+    events = run.events()
+    calibrated, calibrated_rmse = _track(run, events, calibrate=True, **NO_SLIPS)
+    _plain, plain_rmse = _track(run, events, calibrate=False)
+    assert calibrated_rmse <= 1.1 * plain_rmse
+    assert not calibrated.filter.offset_free.any()
+    mean, _covariance = calibrated.filter.calibration_estimate()
+    assert abs(mean[0] - 1.0) < 0.001
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_that_a_beacon_mounted_elsewhere_gets_no_offset_and_its_ranges_are_rejected(
+    seed: int,
+) -> None:
+    # Beacon 3 is 0.35 m from where the deployment says: the error of its ranges depends on
+    # where the robot is, which no offset holds. It must be left to the robust likelihood
+    # (its ranges rejected), not bend the calibration and, through it, the pose. With every
+    # offset estimated all along its offset took up -0.3 m, no range was rejected and the
+    # RMSE was 3.5x / 3.4x the plain filter's (seeds 0 / 1); now 1.8x / 1.0x.
+    run = _run(loops=3, seed=seed)
+    told = ring_deployment_8()
+    told = replace(
+        told, beacons=[replace(b, x=b.x + 0.35) if b.id == 3 else b for b in told.beacons]
+    )
+    events = run.events()
+    calibrated, calibrated_rmse = _track(run, events, calibrate=True, told=told, **NO_SLIPS)
+    _plain, plain_rmse = _track(run, events, calibrate=False, told=told)
+    assert calibrated_rmse <= 2.0 * plain_rmse
+    ids = calibrated.beacons.ids.tolist()
+    assert not calibrated.filter.offset_free[ids.index(3)]
+    assert calibrated.stats.ranges_rejected > 100
+    mean, _covariance = calibrated.filter.calibration_estimate()
+    assert abs(mean[0] - 1.0) < 0.002
 
 
 def test_that_correcting_undoes_distorting_and_blocks_compose() -> None:
