@@ -396,8 +396,8 @@ def json_lines_cases() -> list[Case]:
              r"nope\.jsonl: truth file does not exist"),
         Case("score-truth-binary", score("--truth", "bad.jsonl"),
              r"bad\.jsonl: cannot read truth file", files={"bad.jsonl": b"\xff\xfe\x00\x01"}),
-        Case("localize-odometry-400-digit-lines-skipped", localize("--odometry", "bad.jsonl"),
-             r"beaconnav localize: ", status=0, lines=None, creates=("p.jsonl",),
+        Case("localize-odometry-400-digit-line-refused", localize("--odometry", "bad.jsonl"),
+             r"bad\.jsonl:2: ",
              files={"bad.jsonl": '{"t": 0, "x": 0, "y": 0, "theta": 0}\n'
                     '{"t": ' + "9" * 400 + ', "x": 0, "y": 0, "theta": 0}\n' + nested}),
         Case("localize-odometry-missing", localize("--odometry", "nope.jsonl"),

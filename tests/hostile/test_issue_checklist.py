@@ -78,7 +78,7 @@ CHECKLIST: list[tuple[str, tuple[str, ...]]] = [
     ("OverflowError from a 400-digit integer in any YAML/JSON number",
      ("case:deployment-400-digit-int", "case:map-400-digit-int", "case:path-400-digit-int",
       "case:candidates-400-digit-int", "case:ros-map-400-digit-int",
-      "case:score-truth-all-400-digit", "case:localize-odometry-400-digit-lines-skipped")),
+      "case:score-truth-all-400-digit", "case:localize-odometry-400-digit-line-refused")),
     ("IndexError for a beacon at 1e308", ("case:deployment-beacon-at-1e308",)),
     ("ZeroDivisionError from simulate --odometry-hz 1e7", ("case:simulate-odometry-hz-1e7",)),
     ("AttributeError with stdin or stdout closed",

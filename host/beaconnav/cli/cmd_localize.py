@@ -350,9 +350,6 @@ def _events(args: argparse.Namespace, deployment: Deployment) -> tuple[Any, Iter
         except BaseException:
             source.__exit__(None, None, None)
             raise
-        if odometry.problems:
-            shown = "; ".join(f"line {n}: {p}" for n, p in odometry.problems[:3])
-            print(f"beaconnav localize: {odometry.summary()} ({shown})", file=sys.stderr)
         events = merge_odometry(events, odometry.events)
     return source, events
 
@@ -480,7 +477,7 @@ def run(args: argparse.Namespace) -> int:
                 )
             if written == 0:
                 raise BeaconnavError(
-                    f"no poses: {_no_poses_reason(args, source)}; {out} not written"
+                    f"no poses: {_no_poses_reason(args, source, stats)}; {out} not written"
                 )
     except ValueError as error:
         raise BeaconnavError(str(error)) from None
@@ -509,11 +506,17 @@ def _report(source: Any, stats: RunStats) -> None:
     print(f"beaconnav localize: filter: {stats.summary()}", file=sys.stderr)
 
 
-def _no_poses_reason(args: argparse.Namespace, source: Any) -> str:
+def _no_poses_reason(args: argparse.Namespace, source: Any, stats: RunStats) -> str:
     counters = source.stats
     where = args.replay or args.port or args.can_channel or args.ranges or args.bag or "source"
     if not hasattr(counters, "frames"):  # --ranges / --bag: the reader's own summary
-        return f"{where}: {counters.summary()}"
+        if stats.unknown_beacon_ids:
+            ids = ", ".join(str(i) for i in sorted(stats.unknown_beacon_ids))
+            return (
+                f"{counters.summary()}; every range is from a beacon not in "
+                f"{args.deployment} (ids {ids})"
+            )
+        return str(counters.summary())
     if counters.bytes == 0:
         return f"{where} gave no bytes"
     if sum(counters.frames.values()) == 0:

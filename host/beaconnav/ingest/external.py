@@ -20,8 +20,10 @@ number of rows that were out of order is reported.
 * ``t_s,dx_m,dy_m,dtheta_rad``: increments in the robot frame at the previous row's pose.
 
 The older JSON-lines form ``{"t", "x", "y", "theta"}`` is read by
-:func:`beaconnav.ingest.odometry_file.read_odometry_jsonl`; :func:`read_odometry` dispatches.
-Times are in the same clock as the ranges.
+:func:`beaconnav.ingest.odometry_file.read_odometry_jsonl`; :func:`read_odometry` dispatches,
+and is as strict in that form as in the others: its first bad line is an error. Times are in
+the same clock as the ranges. A CSV may start with a byte-order mark (a spreadsheet's export);
+a header that names a column twice is an error.
 """
 
 from __future__ import annotations
@@ -130,12 +132,9 @@ class ExternalOdometry:
     path: Path
     form: str
     events: list[OdometryEvent] = field(default_factory=list)
-    #: Lines the lenient legacy reader skipped: (line number, problem).
-    problems: list[tuple[int, str]] = field(default_factory=list)
 
     def summary(self) -> str:
-        skipped = f", {len(self.problems)} bad lines skipped" if self.problems else ""
-        return f"{self.path}: {len(self.events)} odometry steps ({self.form}){skipped}"
+        return f"{self.path}: {len(self.events)} odometry steps ({self.form})"
 
 
 def read_odometry(path: str | os.PathLike[str]) -> ExternalOdometry:
@@ -143,7 +142,12 @@ def read_odometry(path: str | os.PathLike[str]) -> ExternalOdometry:
     form = odometry_form(path)
     if form == "legacy_jsonl":
         legacy = read_odometry_jsonl(path)
-        return ExternalOdometry(legacy.path, form, legacy.events, legacy.problems)
+        if legacy.problems:
+            # As strict as every other form: a skipped pose would silently join the poses
+            # on either side of it into one step.
+            line, problem = legacy.problems[0]
+            raise InputFileError(legacy.path, problem, line)
+        return ExternalOdometry(legacy.path, form, legacy.events)
     fields = ODOMETRY_FORMS[form]
     table = read_table(path, "odometry", fields)
     events: list[OdometryEvent] = []

@@ -85,7 +85,7 @@ def read_odometry_jsonl(path: str | os.PathLike[str]) -> OdometryFile:
     """Parse the file; InputFileError only when it cannot be read at all."""
     source = Path(path)
     try:
-        text = source.read_text(encoding="utf-8")
+        text = source.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise InputFileError(source, "odometry file does not exist") from None
     except (OSError, UnicodeDecodeError) as error:

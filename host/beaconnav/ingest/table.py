@@ -41,7 +41,9 @@ class Table:
 def read_text(path: str | os.PathLike[str], what: str) -> tuple[Path, str]:
     source = Path(path)
     try:
-        return source, source.read_text(encoding="utf-8")
+        # utf-8-sig: a spreadsheet's CSV export starts with a byte-order mark, which would
+        # otherwise stick to the first column's name.
+        return source, source.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise InputFileError(source, f"{what} file does not exist") from None
     except IsADirectoryError:
@@ -99,6 +101,11 @@ def read_table(
         return Table(source, "jsonl", columns, rows)
     header = next(csv.reader([lines[first]]))
     columns = tuple(name.strip() for name in header)
+    twice = sorted({name for name in columns if columns.count(name) > 1})
+    if twice:
+        raise InputFileError(
+            source, f"CSV header names {', '.join(repr(n) for n in twice)} twice", first + 1
+        )
     missing = [name for name in required if name not in columns]
     if missing:
         raise InputFileError(

@@ -128,3 +128,44 @@ def test_that_odometry_going_back_in_time_is_an_error(tmp_path: Path) -> None:
     with pytest.raises(InputFileError, match="back in time") as caught:
         read_odometry(path)
     assert caught.value.line == 3
+
+
+def test_that_a_spreadsheets_byte_order_mark_does_not_hide_the_first_column(
+    tmp_path: Path,
+) -> None:
+    plain = _write(tmp_path / "plain.csv", "t_s,beacon_id,range_m\n0.5,3,2.25\n")
+    marked = tmp_path / "marked.csv"
+    marked.write_bytes(b"\xef\xbb\xbf" + plain.read_bytes())
+    assert read_ranges(marked).events == read_ranges(plain).events
+    odometry = tmp_path / "odometry.csv"
+    odometry.write_bytes(b"\xef\xbb\xbft_s,distance_m,dtheta_rad\n0.5,0.1,0\n")
+    assert odometry_form(odometry) == "differential"
+    assert len(read_odometry(odometry).events) == 1
+
+
+def test_that_a_csv_header_naming_a_column_twice_is_an_error(tmp_path: Path) -> None:
+    path = _write(tmp_path / "twice.csv", "t_s,beacon_id,range_m,range_m\n0.5,3,2.25,9\n")
+    with pytest.raises(InputFileError, match="names 'range_m' twice") as caught:
+        read_ranges(path)
+    assert caught.value.line == 1
+
+
+@pytest.mark.parametrize(
+    ("bad_line", "line", "problem"),
+    [
+        ('{"t": 0.2, "x": NaN, "y": 0, "theta": 0}', 2, "field 'x' is nan"),
+        ('{"t": 0.2, "x": 0.1, "y": 0}', 2, "field 'theta' is missing"),
+        ('{"t": 0.2, "x": 0.1, "y": 0, "theta": ', 2, "not JSON"),
+        ('{"t": 0.05, "x": 0.1, "y": 0, "theta": 0}', 2, "time goes back"),
+    ],
+)
+def test_that_a_bad_line_of_the_older_odometry_form_is_an_error_as_in_every_other_form(
+    tmp_path: Path, bad_line: str, line: int, problem: str
+) -> None:
+    text = '{"t": 0.1, "x": 0, "y": 0, "theta": 0}\n' + bad_line + "\n"
+    text += '{"t": 0.3, "x": 0.2, "y": 0, "theta": 0}\n'
+    path = _write(tmp_path / "odometry.jsonl", text)
+    with pytest.raises(InputFileError, match=problem) as caught:
+        read_odometry(path)
+    assert caught.value.line == line
+    assert str(path) in str(caught.value)

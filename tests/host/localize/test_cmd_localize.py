@@ -183,7 +183,6 @@ def test_that_odometry_from_a_file_is_merged_with_the_ranges(
         json.dumps({"t": t_us / 1e6, "x": float(x), "y": float(y), "theta": float(theta)})
         for t_us, (x, y, theta) in zip(run.odometry_t_us.tolist(), run.true_poses, strict=True)
     ]
-    lines.insert(5, '{"t": 0.2, "x": NaN, "y": 0, "theta": 0}')
     odometry.write_text("\n".join(lines) + "\n")
     out = tmp_path / "poses.jsonl"
     status = main(
@@ -212,7 +211,20 @@ def test_that_odometry_from_a_file_is_merged_with_the_ranges(
     # From the docked start the file's odometry keeps the track within centimetres; ranges
     # alone (no odometry merged) stray by 0.17..0.44 m on this route (seeds 3..6).
     assert max(errors) < 0.03
-    assert "1 bad lines skipped" in capsys.readouterr().err
+    # The same file with one bad line: the run stops there, naming the line, and writes nothing.
+    lines.insert(5, '{"t": 0.2, "x": NaN, "y": 0, "theta": 0}')
+    odometry.write_text("\n".join(lines) + "\n")
+    out.unlink()
+    capsys.readouterr()
+    status = main(
+        [
+            *("localize", "--deployment", str(deployment_path), "--replay", str(wire)),
+            *("--odometry", str(odometry), "--initial-pose", "1,1,0", "--out", str(out)),
+        ]
+    )
+    assert status == 1
+    assert f"{odometry}:6: field 'x' is nan" in capsys.readouterr().err
+    assert not out.exists()
 
 
 @pytest.mark.parametrize("what", ["out", "plot"])

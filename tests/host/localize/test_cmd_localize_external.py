@@ -137,3 +137,20 @@ def test_that_ranges_and_a_replay_together_are_refused(
     assert status == 1
     assert "exactly one of" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_that_ranges_only_from_beacons_the_deployment_lacks_say_so_once(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    strangers = tmp_path / "strangers.csv"
+    strangers.write_text("t_s,beacon_id,range_m\n1000.0,41,1.5\n1000.1,42,1.5\n")
+    out = tmp_path / "poses.jsonl"
+    status = main(
+        ["localize", "--deployment", str(DEPLOYMENT), "--ranges", str(strangers), "--out", str(out)]
+    )
+    assert status == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert f"every range is from a beacon not in {DEPLOYMENT} (ids 41, 42)" in err[0]
+    assert err[0].count(str(strangers)) == 1
+    assert not out.exists()
