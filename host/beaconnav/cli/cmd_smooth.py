@@ -107,8 +107,9 @@ def _check_files(args: argparse.Namespace) -> None:
 
 def _initial_values(
     args: argparse.Namespace, events: list[Any], deployment: Deployment, times: np.ndarray
-) -> np.ndarray | None:
-    """Start values at the node times: the particle filter's poses (no --initial-pose)."""
+) -> tuple[np.ndarray, tuple[float, float]] | None:
+    """Start values at the node times: the particle filter's poses (no --initial-pose), and
+    how well it knew the first one: (sigma_m, sigma_rad) from its covariance there."""
     if args.initial_pose is not None:
         return None
     from beaconnav.localize.runner import run_localizer
@@ -122,9 +123,17 @@ def _initial_values(
     x = np.array([e.x_m for e in estimates])
     y = np.array([e.y_m for e in estimates])
     theta = np.unwrap(np.array([e.theta_rad for e in estimates]))
-    return np.column_stack(
+    poses = np.column_stack(
         (np.interp(times, t, x), np.interp(times, t, y), np.interp(times, t, theta))
     )
+    # A global start's first estimate is the mean of a cloud over the whole map: a prior as
+    # tight as a given start's would hold the whole run (and a survey's beacons) there.
+    cov = np.asarray(estimates[0].covariance, dtype=np.float64)
+    first = (
+        math.sqrt(max(float(cov[0, 0]), float(cov[1, 1]), 0.0)),
+        math.sqrt(max(float(cov[2, 2]), 0.0)),
+    )
+    return poses, first
 
 
 def run(args: argparse.Namespace) -> int:
@@ -147,6 +156,12 @@ def run(args: argparse.Namespace) -> int:
         raise BeaconnavError("--write-calibration needs --calibrate")
     if args.survey_out is not None and not args.survey:
         raise BeaconnavError("--survey-out needs --survey")
+    if args.survey and args.method != "batch" and args.initial_pose is None:
+        # They build on the first pose: at a global start's first estimate (the filter's
+        # mean over the map) the survey moved every beacon by metres.
+        raise BeaconnavError(
+            f"--survey with --method {args.method} needs --initial-pose (or use --method batch)"
+        )
     _check_files(args)
     deployment = load_deployment(args.deployment)
     config, _options = config_from_args(args, deployment)
@@ -160,10 +175,20 @@ def run(args: argparse.Namespace) -> int:
     if len(nodes) < 2:
         raise BeaconnavError("fewer than two range times in the run: nothing to smooth")
     times = np.array([node.t_s for node in nodes])
-    initial = _initial_values(args, events, deployment, times)
-    start = np.asarray(args.initial_pose if initial is None else initial[0], dtype=np.float64)
-    if initial is None:
+    from_filter = _initial_values(args, events, deployment, times)
+    known = SmootherOptions()
+    start_sigma = (known.start_sigma_m, known.start_sigma_rad)
+    if from_filter is None:
+        start = np.asarray(args.initial_pose, dtype=np.float64)
         initial = dead_reckoning((float(start[0]), float(start[1]), float(start[2])), nodes)
+    else:
+        initial, (sigma_m, sigma_rad) = from_filter
+        start = initial[0]
+        if args.method == "batch":
+            # The batch starts every pose at the filter's: the first one's prior may be as
+            # loose as the filter was there. (iSAM2 and the fixed lag build on the first pose
+            # alone; with a prior that loose GTSAM finds their first steps indeterminate.)
+            start_sigma = (max(sigma_m, start_sigma[0]), max(sigma_rad, start_sigma[1]))
     receiver = config.receiver_height_m
     heights = beacons.height_m - receiver if receiver is not None else None
     options = SmootherOptions(
@@ -171,6 +196,8 @@ def run(args: argparse.Namespace) -> int:
         robust_k=args.robust_k,
         beacon_prior_sigma_m=args.beacon_sigma_m if args.survey else None,
         calibrate=args.calibrate,
+        start_sigma_m=start_sigma[0],
+        start_sigma_rad=start_sigma[1],
     )
     if args.method == "batch":
         result = smooth_batch(nodes, beacons, initial, options, heights)

@@ -225,3 +225,43 @@ def test_that_the_smoother_calibrates_seven_percent_long_ranges(tmp_path: Path) 
     errors = np.hypot(result.poses[:, 0] - truth[:, 0], result.poses[:, 1] - truth[:, 1])
     assert float(np.sqrt(np.mean(errors * errors))) < 0.02
     assert math.isfinite(result.error_after)
+
+
+def _smooth_from_a_global_start(tmp_path: Path, *extra: str) -> tuple[int, Path]:
+    out = tmp_path / "smoothed.jsonl"
+    status = main(
+        [
+            *("smooth", "--deployment", str(DEPLOYMENT)),
+            *("--ranges", str(FIXTURES / "external-ranges.csv")),
+            *("--odometry", str(FIXTURES / "external-odometry.csv")),
+            *("--out", str(out), *extra),
+        ]
+    )
+    return status, out
+
+
+def test_that_a_survey_without_a_start_pose_is_not_held_where_the_filter_first_guessed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Without --initial-pose the filter's first estimate (the mean of a cloud over the map,
+    # 1.2 m off here) once got a given start's 5 cm prior: the whole survey, beacons and
+    # poses, shifted there (RMSE 1.13 m). The prior is now as loose as the filter was.
+    status, out = _smooth_from_a_global_start(tmp_path, "--survey")
+    assert status == 0
+    assert "survey: 0 beacons more than 0.3 m off" in capsys.readouterr().err
+    rows = [json.loads(line) for line in out.read_text().splitlines()]
+    times = np.array([r["t"] for r in rows])
+    poses = np.array([(r["x"], r["y"]) for r in rows])
+    assert _rmse(times, poses) < 0.3
+
+
+@pytest.mark.parametrize("method", ["isam2", "fixed-lag"])
+def test_that_a_causal_survey_without_a_start_pose_is_refused_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], method: str
+) -> None:
+    status, out = _smooth_from_a_global_start(tmp_path, "--survey", "--method", method)
+    assert status == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    expected = f"--survey with --method {method} needs --initial-pose (or use --method batch)"
+    assert err == [f"beaconnav smooth: error: {expected}"]
+    assert not out.exists()
