@@ -30,6 +30,7 @@ from beaconnav.deployment import load_deployment
 from beaconnav.engine import LOCAL_CLUSTER_MIN_TASKS
 from beaconnav.errors import BeaconnavError
 from beaconnav.fileio import atomic_write, check_run_files, write_text_atomic
+from beaconnav.localize.motion import OdometryNoise
 from beaconnav.localize.score import (
     DEFAULT_PING_PERIOD_S,
     DEFAULT_PRIOR_SIGMA,
@@ -98,6 +99,14 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--range-sigma-per-m",
         type=finite_non_negative_float,
         help="bound: sigma growth per metre (default: the truth's recorded noise, else 0.002)",
+    )
+    parser.add_argument(
+        "--alpha",
+        type=finite_non_negative_float,
+        nargs=4,
+        metavar=("A1", "A2", "A3", "A4"),
+        help="bound: the odometry's noise alpha1..alpha4 (real runs; default: the truth's "
+        "recorded noise, else the localiser's)",
     )
     parser.add_argument(
         "--prior-sigma",
@@ -177,6 +186,7 @@ def run(args: argparse.Namespace) -> int:
             ping_period_s=args.ping_period_s,
             sigma0_m=args.range_sigma_m,
             sigma_per_m=args.range_sigma_per_m,
+            odometry=None if args.alpha is None else OdometryNoise(*args.alpha),
             prior_sigma=args.prior_sigma,
             draws=EFFICIENT_DRAWS,
         )

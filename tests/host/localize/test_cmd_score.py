@@ -114,3 +114,24 @@ def test_that_a_score_output_that_is_a_directory_is_one_line_not_a_traceback(
     assert status == 1
     error = capsys.readouterr().err.splitlines()[-1]
     assert error.startswith("beaconnav score: error: ") and "it is a directory" in error
+
+
+def test_that_a_real_runs_odometry_noise_can_be_given_to_the_bound(
+    files: tuple[Path, Path], tmp_path: Path
+) -> None:
+    truth, poses = files
+    deployment = tmp_path / "deployment.yaml"
+    save_deployment(deployment, square_deployment())
+
+    def bound_m(*alpha: str) -> float:
+        report = tmp_path / "score.json"
+        args = ["score", "--truth", str(truth), "--poses", str(poses)]
+        args += ["--deployment", str(deployment), "--schedule", "1,2", "--ping-period-s", "2"]
+        assert main([*args, *alpha, "--json-out", str(report)]) == 0
+        return float(json.loads(report.read_text())["pcrb_rms_m"])
+
+    # Two beacons every 2 s: between pings the bound grows with the odometry's noise, so
+    # ten times the alphas a real base was measured with must give a looser bound.
+    default = bound_m()
+    assert bound_m("--alpha", "0.02", "0.002", "0.01", "0.002") == pytest.approx(default)
+    assert bound_m("--alpha", "0.2", "0.02", "0.1", "0.02") > 1.15 * default
