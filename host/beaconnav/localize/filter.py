@@ -94,6 +94,15 @@ class LocalizerConfig:
     n_particles: int = 5000
     resampler: str = "systematic"
     resample_threshold: float = 0.5
+    #: Regularised resampling after a collapse: when the effective sample size is below
+    #: this fraction of the set and the belief is one cloud, the resampled copies are shrunk
+    #: towards the weighted mean by sqrt(1 - h^2) and given Gaussian noise of h^2 times the
+    #: weighted covariance, h the kernel bandwidth for that ESS (Musso, Oudjane, Le Gland
+    #: 2001; the shrinkage of Liu and West 2001 keeps the mean and covariance). Without it
+    #: the first range after a 30 s gap (ESS 82 of 5,000) leaves copies of a few dozen poses,
+    #: whose headings the motion noise of straight driving does not spread again: the cloud
+    #: is narrower than the bound and wrong for seconds. 0: plain resampling.
+    regularise_below_ess: float = 0.1
     odometry: OdometryNoise = field(default_factory=OdometryNoise)
     ranges: RangeNoise = field(default_factory=RangeNoise)
     #: Height of the robot's ultrasonic receiver; with the beacons' ``height_m`` it turns
@@ -790,6 +799,23 @@ class ParticleFilter:
         raw += (1.0 - (1.0 - alpha) ** ranges) * (w_avg - raw)
         return raw, raw / (1.0 - (1.0 - alpha) ** self._ranges_averaged)
 
+    def _regularised(self, state: FloatArray, estimate: PoseEstimate) -> FloatArray:
+        """Resampled ``state`` (3, n) moved as ``regularise_below_ess`` says: a Gaussian kernel
+        around each copy, bandwidth h = (4 / (ESS (d + 2)))^(1 / (d + 4)) for d = 3 (optimal
+        for a Gaussian density), the copies shrunk towards the mean so that the set keeps
+        the weighted mean and covariance it had before resampling."""
+        dimension = 3
+        bandwidth2 = min((4.0 / (max(estimate.ess, 1.0) * (dimension + 2))) ** (2.0 / 7.0), 1.0)
+        mean = np.array([[estimate.x_m], [estimate.y_m], [estimate.theta_rad]])
+        deviations = state - mean
+        deviations[2] = wrap_angle(deviations[2])
+        values, vectors = np.linalg.eigh(estimate.covariance)
+        root = vectors * np.sqrt(np.maximum(values, 0.0))
+        noise = root @ self.rng.standard_normal((dimension, state.shape[1]))
+        moved: FloatArray = mean + math.sqrt(1.0 - bandwidth2) * deviations
+        moved += math.sqrt(bandwidth2) * noise
+        return moved
+
     def kld_count(self, candidates: FloatArray) -> int:
         """Particles needed for the KLD bound, counting histogram bins as samples come in.
 
@@ -834,6 +860,10 @@ class ParticleFilter:
                 count = self.kld_count(candidates)
             indices = self._resample(weights, count, self.rng)
             state = self.state.take(indices, axis=1)
+            if estimate.ess < self.config.regularise_below_ess * self.n and not (
+                estimate.multimodal
+            ):
+                state = self._regularised(state, estimate)
             if fraction > 0.0:
                 injected = int(self.rng.binomial(count, fraction))
                 if injected:

@@ -99,6 +99,13 @@ PARAMETERS: tuple[Parameter, ...] = (
     P("filter", "resample_threshold", "1", "resample when ESS < this x N", minimum=0.0),
     P(
         "filter",
+        "regularise_below_ess",
+        "1",
+        "jitter the resampled copies (mean, covariance kept) when ESS < this x N; 0: off",
+        minimum=0.0,
+    ),
+    P(
+        "filter",
         "receiver_height_m",
         "m",
         "receiver height (slant ranges); null: 2-D",
