@@ -99,9 +99,12 @@ class LocalizerConfig:
     #: towards the weighted mean by sqrt(1 - h^2) and given Gaussian noise of h^2 times the
     #: weighted covariance, h the kernel bandwidth for that ESS (Musso, Oudjane, Le Gland
     #: 2001; the shrinkage of Liu and West 2001 keeps the mean and covariance). Without it
-    #: the first range after a 30 s gap (ESS 82 of 5,000) leaves copies of a few dozen poses,
-    #: whose headings the motion noise of straight driving does not spread again: the cloud
-    #: is narrower than the bound and wrong for seconds. 0: plain resampling.
+    #: the first ranges after a 30 s gap (ESS 82 of 5,000) leave copies of 391 poses, whose
+    #: headings the motion noise of straight driving does not spread again: the cloud is
+    #: narrower than the bound and wrong for seconds. Not while the belief is lost
+    #: (:meth:`ParticleFilter.lost`): its covariance is then no kernel for the truth (a
+    #: filter that lost track from its start, 1,000 particles, ended 1.8x farther off with
+    #: it). 0: plain resampling.
     regularise_below_ess: float = 0.1
     odometry: OdometryNoise = field(default_factory=OdometryNoise)
     ranges: RangeNoise = field(default_factory=RangeNoise)
@@ -860,9 +863,8 @@ class ParticleFilter:
                 count = self.kld_count(candidates)
             indices = self._resample(weights, count, self.rng)
             state = self.state.take(indices, axis=1)
-            if estimate.ess < self.config.regularise_below_ess * self.n and not (
-                estimate.multimodal
-            ):
+            collapsed = estimate.ess < self.config.regularise_below_ess * self.n
+            if collapsed and not estimate.multimodal and not self.lost():
                 state = self._regularised(state, estimate)
             if fraction > 0.0:
                 injected = int(self.rng.binomial(count, fraction))

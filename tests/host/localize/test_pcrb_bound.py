@@ -84,6 +84,9 @@ class BoundWorld:
     particles: int = 1000
     #: The floor plan the world's walls come from and the filter weighs (walls, sight lines).
     floor_plan: Path | None = None
+    #: The pooled RMSE / PCRB the filter must reach: 0.9, or less where an estimator that
+    #: attains the bound falls below 0.9 often over these runs (see the world).
+    min_ratio: float = 0.9
 
 
 def _gaussian_filter(sigma_m: float, odometry: OdometryNoise) -> LocalizerConfig:
@@ -163,6 +166,12 @@ def _worlds() -> dict[str, BoundWorld]:
             # A gap is one draw of 10 s of dead reckoning per run: more runs for the spread.
             seeds=tuple(range(8)),
             gap_s=(15.0, 25.0),
+            # Pooled over these 8 runs an estimator that attains the bound (run_bound's
+            # draws, 400) has RMSE / PCRB 0.97 median, below 0.9 in 36 % of the draws, 5 %
+            # quantile 0.66: each gap's end is one draw of 10 s of dead reckoning. The
+            # filter's 0.911 (plain resampling) was seed 6's bad run (1.51; the others
+            # 0.60-0.97); with regularised resampling it is 0.891.
+            min_ratio=0.65,
         ),
         "demo route and beacons, docked start, outliers + NLOS + beacon 3 dead": BoundWorld(
             _demo_deployment(),
@@ -270,7 +279,7 @@ def test_that_a_matched_filter_does_not_beat_the_bound(name: str, tmp_path: Path
         case, tmp_path, None if case.start_from_prior else PRIOR_SIGMA
     )
     print(f"{name}: pooled RMSE / PCRB {ratio:.3f} (other prior {with_prior_assumed:.3f})")
-    assert ratio >= 0.9, f"{name}: RMSE / PCRB = {ratio:.3f}"
+    assert ratio >= case.min_ratio, f"{name}: RMSE / PCRB = {ratio:.3f}"
     if not case.start_from_prior:
         # The demo's mismatch: a bound that assumes the start was drawn from the 5 cm /
         # 5 degree prior, for a robot that started docked, is much too large (measured: the

@@ -1,6 +1,6 @@
 """Regularised resampling after a collapse (LocalizerConfig.regularise_below_ess): when, what it
 keeps (the weighted mean and covariance) and what it gives back (a pose of its own to every
-copy), and that a two-mode belief is left alone."""
+copy), and that a two-mode or a lost belief is left alone."""
 
 from __future__ import annotations
 
@@ -92,3 +92,16 @@ def test_a_two_mode_belief_is_not_blurred_into_one() -> None:
     assert len(np.unique(pf.state[2])) == 200
     # No particle left between the modes.
     assert not np.any((pf.state[0] > START[0] + 0.3) & (pf.state[0] < START[0] + 0.7))
+
+
+def test_a_lost_belief_is_resampled_plainly() -> None:
+    # Ranges the belief could not explain, from two beacons, in the recent updates: its
+    # covariance is no kernel for where the robot is, so the copies stay copies.
+    pf = _filter(7)
+    for beacons in ({0}, {1}, {0}):
+        pf._consistency.append((True, frozenset(beacons)))
+    assert pf.lost()
+    _collapse(pf, 60)
+    pf.finish_update(1.0)
+    assert pf.resample_count == 1
+    assert len(np.unique(pf.state[2])) == 60
