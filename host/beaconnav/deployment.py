@@ -147,6 +147,11 @@ class RangeCalibration:
     range_offsets_m: dict[int, float] = field(default_factory=dict)
     range_scale_sigma: float | None = None
     estimated_by: str | None = None
+    #: The board calibration (offset in us, scale) these ranges were corrected with when the
+    #: residual was estimated, when known: ``calibrate --from-deployment`` records what it sent
+    #: beside what it leaves, so that a later hand-over is on top of the right one.
+    board_offset_us: float | None = None
+    board_scale: float | None = None
 
     def true_range_m(self, beacon_id: int, measured_m: float) -> float:
         return (measured_m - self.range_offsets_m.get(beacon_id, 0.0)) / self.range_scale
@@ -161,6 +166,11 @@ class RangeCalibration:
             }
         if self.estimated_by is not None:
             data["estimated_by"] = self.estimated_by
+        if self.board_offset_us is not None and self.board_scale is not None:
+            data["board"] = {
+                "offset_us": float(self.board_offset_us),
+                "scale": float(self.board_scale),
+            }
         return data
 
 
@@ -326,9 +336,12 @@ def save_deployment(path: str | Path, deployment: Deployment, text: str | None =
 def _calibration(data: dict[str, Any] | None) -> RangeCalibration | None:
     if data is None:
         return None
+    board = data.get("board")
     return RangeCalibration(
         range_scale=float(data["range_scale"]),
         range_offsets_m={int(k): float(v) for k, v in (data.get("range_offsets_m") or {}).items()},
         range_scale_sigma=data.get("range_scale_sigma"),
         estimated_by=data.get("estimated_by"),
+        board_offset_us=None if board is None else float(board["offset_us"]),
+        board_scale=None if board is None else float(board["scale"]),
     )

@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from typing import TYPE_CHECKING
 
 from beaconnav.calibration import (
     STAND_OUTLIER_MM,
@@ -38,6 +39,7 @@ from beaconnav.calibration import (
     calibration_fields,
     hand_over_residual,
     run_calibration,
+    wire_rounded,
 )
 from beaconnav.cli.argtypes import finite_float, finite_positive_float, float_in, int_in
 from beaconnav.cli.cmd_configure import add_port_arguments, open_board
@@ -52,6 +54,9 @@ from beaconnav.protocol.constants import (
     SOUND_TEMPERATURE_MIN_cC,
 )
 from beaconnav.protocol.sound import speed_of_sound_mps
+
+if TYPE_CHECKING:
+    from beaconnav.deployment import RangeCalibration
 
 #: Below these the residual left after a hand-over is the wire's rounding: dropped.
 NEGLIGIBLE_SCALE = 1e-4
@@ -115,12 +120,14 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     handover.add_argument(
         "--board-offset-us",
         type=finite_float,
-        help="the offset the board runs with now (what calibrate stored; 0 if never)",
+        help="the offset the board runs with now (what calibrate stored; 0 if never); not "
+        "needed when the block records it (what a hand-over left)",
     )
     handover.add_argument(
         "--board-scale",
         type=finite_positive_float,
-        help="the scale the board runs with now (what calibrate stored; 1 if never)",
+        help="the scale the board runs with now (what calibrate stored; 1 if never); not "
+        "needed when the block records it",
     )
     handover.add_argument(
         "--temperature-c",
@@ -188,6 +195,50 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+HANDED_OVER = "left after calibrate --from-deployment"
+
+
+def _left_by(estimated_by: str | None) -> str:
+    """Who estimated what a hand-over leaves: the first estimator, named once."""
+    if estimated_by is None or estimated_by.startswith(HANDED_OVER):
+        return estimated_by or HANDED_OVER
+    return f"{HANDED_OVER} ({estimated_by})"
+
+
+def _board_now(args: argparse.Namespace, residual: RangeCalibration) -> BoardCalibration:
+    """The board calibration the residual is on top of: the one the block records (what the
+    last hand-over sent) or, for a residual estimated on a board the host knows nothing about,
+    --board-offset-us/--board-scale. Given both, they must agree: a residual handed over on
+    top of the wrong calibration would undo what the board took over before."""
+    recorded = (
+        None
+        if residual.board_offset_us is None or residual.board_scale is None
+        else BoardCalibration(offset_us=residual.board_offset_us, scale=residual.board_scale)
+    )
+    given = (
+        None
+        if args.board_offset_us is None or args.board_scale is None
+        else BoardCalibration(offset_us=args.board_offset_us, scale=args.board_scale)
+    )
+    if recorded is None:
+        if given is None:
+            raise BeaconnavError(
+                "--from-deployment needs --board-offset-us and --board-scale: the calibration "
+                "the board runs with now (what the last calibrate stored), which the residual "
+                "is on top of"
+            )
+        return given
+    if given is not None and wire_rounded(given) != wire_rounded(recorded):
+        raise BeaconnavError(
+            f"{args.from_deployment}: calibration.board: this residual is on top of offset "
+            f"{recorded.offset_us:g} us, scale {recorded.scale:.6f} (what the last hand-over "
+            f"sent), not the --board-offset-us {given.offset_us:g} / --board-scale "
+            f"{given.scale:.6f} given; if the board was calibrated since, the residual no "
+            "longer applies: estimate it again (localize --calibrate --write-calibration)"
+        )
+    return recorded
+
+
 def run_handover(args: argparse.Namespace) -> int:
     """--from-deployment: the board takes over the host's residual; the block is cleared on ACK."""
     from dataclasses import replace
@@ -201,10 +252,10 @@ def run_handover(args: argparse.Namespace) -> int:
 
     if args.beacon is not None or args.distances_mm is not None:
         raise BeaconnavError("--from-deployment hands over a residual: no --beacon/--distances-mm")
-    if args.board_offset_us is None or args.board_scale is None:
+    if (args.board_offset_us is None) != (args.board_scale is None):
         raise BeaconnavError(
-            "--from-deployment needs --board-offset-us and --board-scale: the calibration the "
-            "board runs with now (what the last calibrate stored), which the residual is on top of"
+            "--from-deployment needs --board-offset-us and --board-scale together (or neither, "
+            "when the deployment's calibration block records the board's calibration)"
         )
     check_run_files(
         {"--port": args.port, "--from-deployment": args.from_deployment},
@@ -217,7 +268,7 @@ def run_handover(args: argparse.Namespace) -> int:
             f"{args.from_deployment}: no calibration block, nothing to hand over (already "
             "handed over, or never estimated: localize --calibrate --write-calibration)"
         )
-    board = BoardCalibration(offset_us=args.board_offset_us, scale=args.board_scale)
+    board = _board_now(args, residual)
     speed_mm_per_us = speed_of_sound_mps(args.temperature_c) / 1000.0  # m/s -> mm/us
     handover = hand_over_residual(
         board,
@@ -234,7 +285,10 @@ def run_handover(args: argparse.Namespace) -> int:
         left = RangeCalibration(
             range_scale=handover.remaining_scale,
             range_offsets_m=offsets,
-            estimated_by=f"left after calibrate --from-deployment ({residual.estimated_by})",
+            estimated_by=_left_by(residual.estimated_by),
+            # What the board now runs with: a later hand-over is on top of it.
+            board_offset_us=handover.sent.offset_us,
+            board_scale=handover.sent.scale,
         )
     updated = replace(deployment, calibration=left)
     # Rendered and validated before anything is sent: once the board ACKs, writing the file

@@ -42,6 +42,7 @@ def compose(
     """
     if applied is None:
         return replace(residual, estimated_by=estimated_by)
+    # Both are on top of the board calibration the applied block records (if any).
     scale = applied.range_scale * residual.range_scale
     ids = set(applied.range_offsets_m) | set(residual.range_offsets_m)
     offsets = {
@@ -54,7 +55,14 @@ def compose(
         if residual.range_scale_sigma is None
         else applied.range_scale * residual.range_scale_sigma
     )
-    return RangeCalibration(scale, offsets, sigma, estimated_by)
+    return RangeCalibration(
+        scale,
+        offsets,
+        sigma,
+        estimated_by,
+        board_offset_us=applied.board_offset_us,
+        board_scale=applied.board_scale,
+    )
 
 
 def distort_ranges(events: Iterable[Event], calibration: RangeCalibration) -> Iterator[Event]:

@@ -161,3 +161,41 @@ def test_that_a_handover_without_the_boards_current_calibration_is_refused(
     without_scale = args[: args.index("--board-scale")] + args[args.index("--board-scale") + 2 :]
     assert main(without_scale) == 1
     assert "--board-scale" in capsys.readouterr().err
+
+
+def test_that_a_second_handover_is_on_top_of_what_the_first_one_sent(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Offsets the board's one offset cannot hold stay in the block, with what the board got.
+    residual = RangeCalibration(
+        range_scale=1.07, range_offsets_m={1: 0.03, 2: 0.01, 3: 0.02}, estimated_by="filter"
+    )
+    deployment = _deployment(tmp_path / "deployment.yaml", residual)
+    with FakeBoard() as board:
+        assert main(_handover_args(board.port, deployment)) == 0, capsys.readouterr().err
+        first = BoardCalibration(board.offset_us, board.scale)
+    left = load_deployment(deployment).calibration
+    assert left is not None
+    assert (left.board_offset_us, left.board_scale) == (first.offset_us, first.scale)
+    assert left.estimated_by == "left after calibrate --from-deployment (filter)"
+    # The board's stale values from before (0, 1) would send it scale ~1 and undo its 7 %:
+    # refused in one line, nothing sent, the deployment as it was.
+    before = deployment.read_text()
+    with FakeBoard(offset_us=first.offset_us, scale=first.scale) as board:
+        assert main(_handover_args(board.port, deployment)) == 1
+        assert not [a for a in board.applied if a["type"] == "CALIBRATION"]
+    err = capsys.readouterr().err
+    assert "calibration.board" in err and len(err.strip().splitlines()) == 1
+    assert deployment.read_text() == before
+    # Without --board-*, the recorded calibration is the one the residual is on top of.
+    args = _handover_args("", deployment)
+    args = args[: args.index("--board-offset-us")] + args[args.index("--temperature-c") :]
+    with FakeBoard(offset_us=first.offset_us, scale=first.scale) as board:
+        args[args.index("--port") + 1] = board.port
+        assert main(args) == 0, capsys.readouterr().err
+        second = BoardCalibration(board.offset_us, board.scale)
+    # The scale the board keeps is still the first hand-over's 1 / 1.07.
+    assert second.scale == pytest.approx(first.scale, abs=2 / 65536)
+    assert second.scale == pytest.approx(1 / 1.07, abs=2 / 65536)
+    again = load_deployment(deployment).calibration
+    assert again is None or again.estimated_by == "left after calibrate --from-deployment (filter)"

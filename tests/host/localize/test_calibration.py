@@ -204,3 +204,10 @@ def test_that_the_scale_error_is_noise_only_for_a_filter_that_does_not_estimate_
     _c, plain = _track(run, events, calibrate=False)
     _d, plain_with_scale = _track(run, events, calibrate=False, scale_sigma=0.05)
     assert plain_with_scale != plain
+
+
+def test_that_a_reestimated_block_keeps_the_board_calibration_it_is_on_top_of() -> None:
+    handed_over = RangeCalibration(1.001, {4: 0.01}, board_offset_us=-27.75, board_scale=0.9338)
+    again = compose(handed_over, RangeCalibration(1.002, {4: 0.002}), "localize --calibrate")
+    assert (again.board_offset_us, again.board_scale) == (-27.75, 0.9338)
+    assert compose(None, RangeCalibration(1.002), "filter").board_scale is None
