@@ -114,20 +114,56 @@ def increment_covariance(increment: tuple[float, float, float], noise: OdometryN
     return covariance
 
 
+def _arc_terms(omega: float) -> tuple[float, float]:
+    """sin(w) / w and (1 - cos(w)) / w (their limits near w = 0)."""
+    if abs(omega) < 1e-9:
+        return 1.0 - omega * omega / 6.0, 0.5 * omega
+    return math.sin(omega) / omega, (1.0 - math.cos(omega)) / omega
+
+
+def _exp(vx: float, vy: float, omega: float) -> tuple[float, float, float]:
+    """The increment of driving the body-frame twist ``(vx, vy, omega)`` for unit time."""
+    a, b = _arc_terms(omega)
+    return (a * vx - b * vy, b * vx + a * vy, omega)
+
+
+def split_increment(
+    increment: tuple[float, float, float], fraction: float
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """``increment`` cut at ``fraction`` (0..1) of its interval, at constant velocities:
+    ``(head, tail)`` with ``compose(head, tail) == increment``. A differential-drive arc
+    (distance d, turn w) gives the arcs (f d, f w) and ((1 - f) d, (1 - f) w)."""
+    dx, dy, omega = increment
+    a, b = _arc_terms(omega)
+    norm = a * a + b * b
+    vx, vy = (a * dx + b * dy) / norm, (a * dy - b * dx) / norm  # the twist (log of SE(2))
+    rest = 1.0 - fraction
+    return (
+        _exp(fraction * vx, fraction * vy, fraction * omega),
+        _exp(rest * vx, rest * vy, rest * omega),
+    )
+
+
 def accumulate(
     pending: tuple[float, float, float],
     covariance: FloatArray,
     step: tuple[float, float, float],
     noise: OdometryNoise,
+    step_covariance: FloatArray | None = None,
 ) -> tuple[tuple[float, float, float], FloatArray]:
     """``pending`` followed by ``step``, and the covariance of the composite (first order:
     ``pending``'s heading uncertainty swings the step's translation, and the step's own
-    covariance is rotated into ``pending``'s start frame)."""
+    covariance is rotated into ``pending``'s start frame). ``step_covariance``: the step's
+    own, when it is not a whole odometry step (a share of one, see :func:`split_increment`);
+    None: from ``noise``."""
     c, s = math.cos(pending[2]), math.sin(pending[2])
     dx, dy = step[0], step[1]
     rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     swing = np.array([[1.0, 0.0, -s * dx - c * dy], [0.0, 1.0, c * dx - s * dy], [0.0, 0.0, 1.0]])
     summed: FloatArray = (
-        swing @ covariance @ swing.T + rotation @ increment_covariance(step, noise) @ rotation.T
+        swing @ covariance @ swing.T
+        + rotation
+        @ (increment_covariance(step, noise) if step_covariance is None else step_covariance)
+        @ rotation.T
     )
     return compose(pending, step), summed

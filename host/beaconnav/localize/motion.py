@@ -19,6 +19,7 @@ from beaconnav.motion import (
     compose,
     decompose,
     increment_covariance,
+    split_increment,
     variances,
 )
 
@@ -31,6 +32,7 @@ __all__ = [
     "jacobians",
     "sample_composite",
     "sample_motion",
+    "split_increment",
     "variances",
     "wrap_angle",
 ]

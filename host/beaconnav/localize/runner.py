@@ -10,7 +10,9 @@
   updates of one or two ranges and lateration never sees three).
 
 Within an update every measurement is applied at its place in the stream, after the odometry
-that came before it, so ranges taken while driving are not smeared. One
+up to its time, so ranges taken while driving are not smeared: an odometry event is the motion
+since the previous one, and a measurement taken between two of them gets the share of that
+step before it (linear in time, :class:`PendingMotion`), not the whole step or none of it. One
 :class:`PoseEstimate` is yielded per update; with ``rate_hz`` the runner also yields
 odometry-only estimates at that rate through gaps in the ranges, so a consumer always has a
 recent pose. Estimates carry the inputs' clock (``t_s`` of the events).
@@ -68,7 +70,12 @@ from beaconnav.localize.filter import (
 from beaconnav.localize.injection import RecentRange, annulus_poses
 from beaconnav.localize.lateration import LaterationResult, laterate_all
 from beaconnav.localize.maps import LocalizerMap
-from beaconnav.localize.motion import OdometryNoise, accumulate
+from beaconnav.localize.motion import (
+    OdometryNoise,
+    accumulate,
+    increment_covariance,
+    split_increment,
+)
 from beaconnav.localize.resample import systematic
 from beaconnav.protocol import TimeoutReason
 
@@ -212,50 +219,98 @@ NO_ODOMETRY_TURN_RAD_PER_S = 1.0
 INCUMBENT_SAMPLE = 256
 
 
-class PendingMotion:
-    """Odometry not yet applied to the particles: pieces of composed steps.
+_Piece = tuple[tuple[float, float, float], FloatArray | None]
 
-    A piece of one step is applied with the exact motion model (covariance ``None``); a piece
-    of several with the Gaussian of their summed covariances. Perturbing a composite as if it
-    were one step would make its noise depend on how often ranges arrive (the model's
-    variances grow with the square of a step).
+
+class PendingMotion:
+    """Odometry not yet applied to the particles, as timed steps, taken as pieces of composed
+    steps.
+
+    A piece of one whole step is applied with the exact motion model (covariance ``None``); a
+    piece of several, or of a share of one, with the Gaussian of their summed covariances.
+    Perturbing a composite as if it were one step would make its noise depend on how often
+    ranges arrive (the model's variances grow with the square of a step).
+
+    Each step covers the interval from the previous odometry event to its own time (an
+    :class:`~beaconnav.ingest.events.OdometryEvent` is the motion since the previous one).
+    ``take(until_s)`` hands out the motion up to ``until_s``: the steps that ended by then and,
+    of a step that spans it, the share of its interval before it (constant velocities through
+    the step: :func:`~beaconnav.motion.split_increment`, with that share of its covariance);
+    the rest of the step stays pending with the rest of its covariance. So a range taken
+    between two odometry readings is weighed where the robot was when it was taken, not where
+    it was at the reading before (up to one odometry period, 0.2 s on Plaza1, earlier).
     """
 
     def __init__(self) -> None:
-        self._pieces: list[tuple[tuple[float, float, float], FloatArray | None]] = []
-        self._increment: tuple[float, float, float] = (0.0, 0.0, 0.0)
-        self._covariance: FloatArray = np.zeros((3, 3))
-        self._first: tuple[float, float, float] | None = None
-        self._steps = 0
+        #: (step, its covariance or None for a whole step, start s, end s), oldest first.
+        self._steps: list[tuple[tuple[float, float, float], FloatArray | None, float, float]] = []
+        self._noise: OdometryNoise | None = None
 
-    def add(self, step: tuple[float, float, float], noise: OdometryNoise) -> None:
-        if self._steps == 0:
-            self._first = step
-        self._increment, self._covariance = accumulate(
-            self._increment, self._covariance, step, noise
-        )
-        self._steps += 1
-        if (
-            math.hypot(self._increment[0], self._increment[1]) > MOTION_PIECE_M
-            or abs(self._increment[2]) > MOTION_PIECE_RAD
-        ):
-            self._close()
+    def add(
+        self,
+        step: tuple[float, float, float],
+        noise: OdometryNoise,
+        t_start_s: float | None = None,
+        t_end_s: float | None = None,
+    ) -> None:
+        """One odometry step over ``(t_start_s, t_end_s]``; without both (or with an empty
+        interval) it is taken whole by the next :meth:`take` at or after ``t_end_s``."""
+        end_s = -math.inf if t_end_s is None else t_end_s
+        start_s = t_start_s if t_start_s is not None and t_start_s < end_s else end_s
+        self._noise = noise
+        self._steps.append((step, None, start_s, end_s))
 
-    def _close(self) -> None:
-        if self._steps == 1:
-            self._pieces.append((self._first or self._increment, None))
-        elif self._steps > 1:
-            self._pieces.append((self._increment, self._covariance))
-        self._increment = (0.0, 0.0, 0.0)
-        self._covariance = np.zeros((3, 3))
-        self._first = None
-        self._steps = 0
+    def take(self, until_s: float = math.inf) -> list[_Piece]:
+        """The pieces of the motion up to ``until_s``, in order (all of it by default)."""
+        taken: list[tuple[tuple[float, float, float], FloatArray | None]] = []
+        while self._steps:
+            step, covariance, start_s, end_s = self._steps[0]
+            if end_s <= until_s:
+                taken.append((step, covariance))
+                self._steps.pop(0)
+                continue
+            if start_s < until_s and self._noise is not None:
+                fraction = (until_s - start_s) / (end_s - start_s)
+                whole = covariance
+                if whole is None:
+                    whole = increment_covariance(step, self._noise)
+                head, tail = split_increment(step, fraction)
+                c, s = math.cos(head[2]), math.sin(head[2])
+                into_tail = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+                taken.append((head, fraction * whole))
+                self._steps[0] = (
+                    tail,
+                    (1.0 - fraction) * (into_tail @ whole @ into_tail.T),
+                    until_s,
+                    end_s,
+                )
+            break
+        return self._pieces(taken)
 
-    def take(self) -> list[tuple[tuple[float, float, float], FloatArray | None]]:
-        """The pieces in order (and nothing pending afterwards)."""
-        self._close()
-        pieces = self._pieces
-        self._pieces = []
+    def _pieces(
+        self, steps: list[tuple[tuple[float, float, float], FloatArray | None]]
+    ) -> list[_Piece]:
+        pieces: list[_Piece] = []
+        increment: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        covariance: FloatArray = np.zeros((3, 3))
+        count = 0
+        lone: _Piece | None = None
+        for step, step_covariance in steps:
+            assert self._noise is not None  # steps only come through add()
+            increment, covariance = accumulate(
+                increment, covariance, step, self._noise, step_covariance
+            )
+            count += 1
+            lone = (step, step_covariance)
+            if (
+                math.hypot(increment[0], increment[1]) > MOTION_PIECE_M
+                or abs(increment[2]) > MOTION_PIECE_RAD
+            ):
+                pieces.append(lone if count == 1 and lone[1] is None else (increment, covariance))
+                increment, covariance, count = (0.0, 0.0, 0.0), np.zeros((3, 3)), 0
+        if count:
+            assert lone is not None
+            pieces.append(lone if count == 1 and lone[1] is None else (increment, covariance))
         return pieces
 
 
@@ -298,6 +353,8 @@ class Localizer:
             self.stats.initialisations["uniform"] += 1
             self._awaiting_lateration = True
         self._motion = PendingMotion()
+        #: Time of the latest odometry event (the next step starts there).
+        self._odometry_t_s: float | None = None
         self._items: list[_Item] = []
         self._batch_beacons: set[int] = set()
         self._batch_start_s = 0.0
@@ -332,7 +389,7 @@ class Localizer:
     def coast(self, t_s: float) -> PoseEstimate:
         """An estimate at ``t_s`` from odometry alone (closes any open update first)."""
         estimate = self._flush()
-        for step, covariance in self._motion.take():
+        for step, covariance in self._motion.take(t_s):
             self.filter.predict(step, covariance)
         if estimate is None or estimate.t_s < t_s:
             estimate = self.filter.estimate(t_s)
@@ -344,18 +401,22 @@ class Localizer:
         if not all(math.isfinite(v) for v in values):
             self.stats.non_finite += 1
             return None
-        estimate = None
-        if self.options.update_policy == "odometry" and any(
-            item[0] != "odometry" for item in self._items
-        ):
-            estimate = self._flush()
+        step = (event.dx_m, event.dy_m, event.dtheta_rad)
+        # The step covers the time since the previous odometry event: a measurement taken
+        # within it gets the share before it (PendingMotion.take).
+        self._motion.add(step, self.config.odometry, self._odometry_t_s, event.t_s)
+        self._odometry_t_s = max(event.t_s, self._odometry_t_s or -math.inf)
         if event.t_s < self._last_t_s:
             self.stats.time_backwards += 1
         else:
             self._last_t_s = event.t_s
-        self._motion.add((event.dx_m, event.dy_m, event.dtheta_rad), self.config.odometry)
         self.stats.odometry_used += 1
-        return estimate
+        if self.options.update_policy == "odometry" and self._has_measurement():
+            return self._flush()
+        return None
+
+    def _has_measurement(self) -> bool:
+        return any(item[0] in ("range", "timeout") for item in self._items)
 
     def _measurement(self, event: RangeEvent | TimeoutEvent) -> PoseEstimate | None:
         if not math.isfinite(event.t_s) or (
@@ -388,7 +449,9 @@ class Localizer:
             estimate = self._flush()
         if not self._items:
             self._batch_start_s = event.t_s
-        self._items.extend(("odometry", step, cov) for step, cov in self._motion.take())
+        # The motion up to this measurement's time, taken when the update is applied (by
+        # then the odometry step that spans this time has usually arrived).
+        self._items.append(("motion", event.t_s, None))
         if isinstance(event, RangeEvent):
             self._items.append(("range", index, (event.range_m, event.sigma_m)))
             sigma_m = (
@@ -405,7 +468,7 @@ class Localizer:
 
     def _closes_update(self, index: int, t_s: float) -> bool:
         """Does a measurement at ``t_s`` from beacon ``index`` start a new update?"""
-        has_measurement = any(item[0] != "odometry" for item in self._items)
+        has_measurement = self._has_measurement()
         policy = self.options.update_policy
         if policy == "arrival":
             return has_measurement and t_s > self._batch_t_s
@@ -423,7 +486,12 @@ class Localizer:
     def _flush(self) -> PoseEstimate | None:
         if not self._items:
             return None
-        items = self._items
+        items: list[_Item] = []
+        for item in self._items:
+            if item[0] == "motion":
+                items.extend(("odometry", step, cov) for step, cov in self._motion.take(item[1]))
+            else:
+                items.append(item)
         self._items = []
         self._batch_beacons = set()
         range_count = sum(1 for item in items if item[0] == "range")

@@ -79,3 +79,25 @@ def test_that_composed_steps_spread_like_the_steps_one_by_one_not_like_one_long_
     assert len(pieces) >= 5
     assert all(piece[1] is not None for piece in pieces)
     assert pending.take() == []
+
+
+def test_that_a_step_taken_in_two_shares_keeps_its_motion_and_its_noise() -> None:
+    from beaconnav.ingest.external import arc_increment
+    from beaconnav.localize.motion import compose, increment_covariance
+    from beaconnav.localize.runner import PendingMotion
+
+    step = arc_increment(0.4, 0.3)
+    pending = PendingMotion()
+    pending.add(step, NOISE, 1.0, 1.2)
+    assert pending.take(0.9) == []  # nothing of it happened before its interval
+    [(head, head_covariance)] = pending.take(1.05)
+    assert head == pytest.approx(arc_increment(0.1, 0.075))  # a quarter of the arc
+    [(tail, tail_covariance)] = pending.take()
+    assert compose(head, tail) == pytest.approx(step)
+    assert head_covariance is not None and tail_covariance is not None
+    whole = increment_covariance(step, NOISE)
+    assert np.trace(head_covariance) == pytest.approx(0.25 * np.trace(whole))
+    assert np.trace(tail_covariance) == pytest.approx(0.75 * np.trace(whole))
+    # A whole step stays exact (no covariance), as without times.
+    pending.add(step, NOISE, 1.2, 1.4)
+    assert pending.take(1.4) == [(step, None)]

@@ -6,6 +6,7 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from localize_helpers import ring_deployment_8, world_run
 
 from beaconnav.ingest.events import Event, OdometryEvent, RangeEvent, StatusEvent, TimeoutEvent
@@ -162,3 +163,47 @@ def test_that_a_kidnapped_robot_is_found_again_within_10_updates() -> None:
     assert after[0] > 1.0  # it really was lost
     still_lost = np.flatnonzero(after >= 0.05)
     assert still_lost[-1] + 1 <= 10
+
+
+def test_that_a_range_between_two_odometry_readings_gets_the_share_of_the_step_before_it() -> None:
+    from beaconnav.deployment import Beacon, CoverageModel, Deployment
+    from beaconnav.localize.maps import BoxMap
+    from beaconnav.localize.motion import OdometryNoise
+
+    # Straight along x at 1 m/s, odometry every 0.2 s; one beacon abeam of where the robot is
+    # at 1.1 s, so its range (exact there) says nothing about the along-track position.
+    deployment = Deployment(
+        beacons=[Beacon(1, 1.1, 5.0, 0.0), Beacon(2, 1.9, 5.0, 0.0)],
+        model=CoverageModel(coverage="disc", max_range_m=50.0),
+    )
+    quiet = OdometryNoise(alpha1=1e-6, alpha2=1e-6, alpha3=1e-6, alpha4=1e-6)
+    config = LocalizerConfig(n_particles=500, odometry=quiet)
+    localizer = Localizer(
+        deployment,
+        BoxMap(-10.0, -10.0, 10.0, 10.0),
+        config,
+        seed=3,
+        initial_pose=(0.0, 0.0, 0.0),
+        initial_covariance=np.diag([1e-6, 1e-6, 1e-8]),
+    )
+    estimates: list[PoseEstimate] = []
+    events: list[Event] = [OdometryEvent(0.2 * k, 0.2, 0.0, 0.0) for k in range(1, 6)]
+    events += [_range(1.1, 1, 5.0), OdometryEvent(1.2, 0.2, 0.0, 0.0)]
+    events += [OdometryEvent(0.2 * k, 0.2, 0.0, 0.0) for k in range(7, 10)]
+    events += [_range(1.9, 2, 5.0)]  # abeam beacon 2, 0.1 s after the reading at 1.8 s
+    events += [OdometryEvent(2.0, 0.2, 0.0, 0.0)]
+    for event in events:
+        estimate = localizer.feed(event)
+        if estimate is not None:
+            estimates.append(estimate)
+    last = localizer.finish()
+    assert last is not None
+    estimates.append(last)
+    assert [e.t_s for e in estimates] == [1.1, 1.9]
+    # At the reading before (1.0 / 1.8 s) or after (1.2 / 2.0 s) they would be 0.1 m off.
+    assert [e.x_m for e in estimates] == [
+        pytest.approx(1.1, abs=0.01),
+        pytest.approx(1.9, abs=0.01),
+    ]
+    # Nothing of the split steps is lost: odometry-only to 2.0 s ends where the robot is.
+    assert localizer.coast(2.0).x_m == pytest.approx(2.0, abs=0.01)
