@@ -47,6 +47,7 @@ def _track(
     calibrate: bool,
     scale_sigma: float = 0.0,
     told: Deployment | None = None,
+    filter_seed: int = 2,
     **settings: Any,
 ) -> tuple[Localizer, float]:
     config = LocalizerConfig(
@@ -59,7 +60,7 @@ def _track(
     start = run.poses_at([0.0])[0]
     deployment = ring_deployment_8() if told is None else told
     localizer = Localizer(
-        deployment, config=config, seed=2, initial_pose=(start[0], start[1], start[2])
+        deployment, config=config, seed=filter_seed, initial_pose=(start[0], start[1], start[2])
     )
     errors = []
     for event in events:
@@ -125,21 +126,31 @@ def test_that_a_beacon_mounted_elsewhere_gets_no_offset_and_its_ranges_are_rejec
     # where the robot is, which no offset holds. It must be left to the robust likelihood
     # (its ranges rejected), not bend the calibration and, through it, the pose. With every
     # offset estimated all along its offset took up -0.3 m, no range was rejected and the
-    # RMSE was 3.5x / 3.4x the plain filter's (seeds 0 / 1); now 1.8x / 1.0x.
+    # RMSE was 3.5x / 3.4x the plain filter's (seeds 0 / 1); now 1.8x / 1.0x. One filter run's
+    # ratio spreads 0.9-2.8 with the particles' own draws (filter seeds 2-5, both runs), so
+    # the RMSEs are pooled over three filter seeds.
     run = _run(loops=3, seed=seed)
     told = ring_deployment_8()
     told = replace(
         told, beacons=[replace(b, x=b.x + 0.35) if b.id == 3 else b for b in told.beacons]
     )
     events = run.events()
-    calibrated, calibrated_rmse = _track(run, events, calibrate=True, told=told, **NO_SLIPS)
-    _plain, plain_rmse = _track(run, events, calibrate=False, told=told)
-    assert calibrated_rmse <= 2.0 * plain_rmse
-    ids = calibrated.beacons.ids.tolist()
-    assert not calibrated.filter.offset_free[ids.index(3)]
-    assert calibrated.stats.ranges_rejected > 100
-    mean, _covariance = calibrated.filter.calibration_estimate()
-    assert abs(mean[0] - 1.0) < 0.002
+    calibrated_ms = plain_ms = 0.0
+    for filter_seed in (2, 3, 4):
+        calibrated, calibrated_rmse = _track(
+            run, events, calibrate=True, told=told, filter_seed=filter_seed, **NO_SLIPS
+        )
+        _plain, plain_rmse = _track(
+            run, events, calibrate=False, told=told, filter_seed=filter_seed
+        )
+        calibrated_ms += calibrated_rmse**2
+        plain_ms += plain_rmse**2
+        ids = calibrated.beacons.ids.tolist()
+        assert not calibrated.filter.offset_free[ids.index(3)]
+        assert calibrated.stats.ranges_rejected > 100
+        mean, _covariance = calibrated.filter.calibration_estimate()
+        assert abs(mean[0] - 1.0) < 0.002
+    assert math.sqrt(calibrated_ms) <= 2.0 * math.sqrt(plain_ms)
 
 
 def test_that_correcting_undoes_distorting_and_blocks_compose() -> None:
