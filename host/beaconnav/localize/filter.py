@@ -69,6 +69,7 @@ as needed for the KL divergence between sample and true posterior to stay below
 from __future__ import annotations
 
 import math
+import statistics
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -347,9 +348,10 @@ class ParticleFilter:
         full = len(recent) == cfg.offset_window_ranges
         median = spread = 0.0
         if full:
-            values = np.fromiter(recent, dtype=np.float64, count=len(recent))
-            median = float(np.median(values))
-            spread = 1.4826 * float(np.median(np.abs(values - median)))
+            # statistics, not numpy: on 30 values np.median costs ~40 us of overhead per call,
+            # ~13x this, twice per range on the hot path.
+            median = statistics.median(recent)
+            spread = 1.4826 * statistics.median([abs(value - median) for value in recent])
         if self.offset_free[index]:
             variance = float(cov[column, column])
             if abs(mean[column]) <= cfg.offset_zero_sigmas * sigma_m and variance <= (
