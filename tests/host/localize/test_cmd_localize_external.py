@@ -101,20 +101,30 @@ def test_that_rate_hz_fills_range_gaps_with_poses(tmp_path: Path) -> None:
     assert not [t for t in without if 1004.0 < t < 1008.0]
 
 
-def test_that_a_malformed_row_stops_with_one_line_and_writes_nothing(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    bad = tmp_path / "bad.csv"
-    bad.write_text("t_s,beacon_id,range_m\n1000.0,1,1.5\n1000.1,two,1.5\n")
+def _refused_ranges(
+    ranges: Path, text: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> str:
+    """localize on a ranges file holding ``text``: exit 1, one error line (returned), no
+    poses written."""
+    ranges.write_text(text)
     out = tmp_path / "poses.jsonl"
     status = main(
-        ["localize", "--deployment", str(DEPLOYMENT), "--ranges", str(bad), "--out", str(out)]
+        ["localize", "--deployment", str(DEPLOYMENT), "--ranges", str(ranges), "--out", str(out)]
     )
     assert status == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
-    assert f"{bad}:3: field 'beacon_id' is not a number" in err[0]
     assert not out.exists()
+    return err[0]
+
+
+def test_that_a_malformed_row_stops_with_one_line_and_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "bad.csv"
+    text = "t_s,beacon_id,range_m\n1000.0,1,1.5\n1000.1,two,1.5\n"
+    line = _refused_ranges(bad, text, tmp_path, capsys)
+    assert f"{bad}:3: field 'beacon_id' is not a number" in line
 
 
 def test_that_ranges_and_a_replay_together_are_refused(
@@ -143,14 +153,7 @@ def test_that_ranges_only_from_beacons_the_deployment_lacks_say_so_once(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     strangers = tmp_path / "strangers.csv"
-    strangers.write_text("t_s,beacon_id,range_m\n1000.0,41,1.5\n1000.1,42,1.5\n")
-    out = tmp_path / "poses.jsonl"
-    status = main(
-        ["localize", "--deployment", str(DEPLOYMENT), "--ranges", str(strangers), "--out", str(out)]
-    )
-    assert status == 1
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1
-    assert f"every range is from a beacon not in {DEPLOYMENT} (ids 41, 42)" in err[0]
-    assert err[0].count(str(strangers)) == 1
-    assert not out.exists()
+    text = "t_s,beacon_id,range_m\n1000.0,41,1.5\n1000.1,42,1.5\n"
+    line = _refused_ranges(strangers, text, tmp_path, capsys)
+    assert f"every range is from a beacon not in {DEPLOYMENT} (ids 41, 42)" in line
+    assert line.count(str(strangers)) == 1
