@@ -61,6 +61,22 @@ spread small (a constant offset); an estimated offset whose residuals spread wid
 beacon not where the deployment says: the error depends on where the robot is) is dropped,
 and the robust likelihood takes that beacon's ranges as outliers.
 
+A scale error nobody configured (``adapt_scale_*``, the uncalibrated filter). Ranges a few
+percent long make every range long in proportion; told a sigma far below that (1 cm for
+ranges 5-20 cm long), the likelihood is 5-30 sigma peaked, no pose explains the ranges, the
+set collapses on every update onto whichever pose splits the bias between the beacons it
+heard last, and the injection's lost test fires on it (a model error, not a lost robot):
+1.1-1.2x GTSAM iSAM2's RMSE on the simulated worlds told the same noise, 0.1-0.3 m off.
+This is covariance matching (Mehra 1972) on a robust statistic of the innovations: their
+median, so that outliers and NLOS echoes (a minority) do not move it, and only when they
+are far beyond the configured sigma and of one sign across three beacons or more (what a
+scale error does and a pose error does not), so that data the configured noise explains
+never trigger it (the filter is then the same, draw for draw). The excess is taken as a
+range scale error (sigma grows with the range): weighted so, ranges scaled by a common factor
+are best explained near the true pose (a common relative error cannot be moved away), where
+a constant sigma pulls towards the beacons whose ranges are shortest. Self-calibration
+estimates the scale instead; a preset's ``scale_sigma`` covers what is expected.
+
 KLD-sampling (Fox 2003) optionally adapts the particle count: the resampled set is as large
 as needed for the KL divergence between sample and true posterior to stay below
 ``kld_epsilon`` with probability ``kld_quantile`` on a (x, y, theta) histogram.
@@ -178,6 +194,22 @@ class LocalizerConfig:
     offset_spread_sigmas: float = 1.5
     offset_drop_sigmas: float = 3.0
     offset_window_ranges: int = 30
+    #: Range noise that the data show is larger than configured, in proportion to the range
+    #: (uncalibrated filter only, ranges without their own sigma; module doc "A scale error
+    #: nobody configured"). Each range's innovation is taken against the distance from the
+    #: set's last estimate moved by the odometry since, before the range is weighed. When
+    #: over the last ``adapt_scale_window_ranges`` ranges its robust RMS (median |z| /
+    #: 0.6745) is ``adapt_scale_sigmas`` configured sigmas or more, and the innovations are of
+    #: one sign (``adapt_scale_one_sign`` of them, and the median of every beacon heard, three
+    #: or more: a pose error makes beacons on opposite sides long and short), the robust RMS of
+    #: innovation / distance, at most ``adapt_scale_max``, is a range scale error added to
+    #: sigma in quadrature (as ``ranges.scale_sigma``; the echo tail keeps the configured
+    #: sigma). Once taken up it is re-estimated per range and kept while the innovations stay
+    #: that large. 0: off.
+    adapt_scale_sigmas: float = 5.0
+    adapt_scale_window_ranges: int = 20
+    adapt_scale_max: float = 0.25
+    adapt_scale_one_sign: float = 0.7
 
     @property
     def slip_probability(self) -> float:
@@ -200,7 +232,14 @@ class LocalizerConfig:
             raise ValueError("inject_window_updates must be >= 1, inject_min_inconsistent >= 0")
         if self.offset_window_ranges < 2 or self.offset_zero_sigmas < 0.0:
             raise ValueError("offset_window_ranges must be >= 2, offset_zero_sigmas >= 0")
+        if self.adapt_scale_window_ranges < 2 or self.adapt_scale_sigmas < 0.0:
+            raise ValueError("adapt_scale_window_ranges must be >= 2, adapt_scale_sigmas >= 0")
+        if self.adapt_scale_max < 0.0 or not 0.0 <= self.adapt_scale_one_sign <= 1.0:
+            raise ValueError("adapt_scale_max must be >= 0, adapt_scale_one_sign in [0, 1]")
 
+
+#: median |N(0, 1)|: a median absolute value over it is a robust RMS.
+_MAD_TO_SIGMA = 0.6744897501960817
 
 #: odometry_slip_probability when it is None and the filter calibrates (Plaza1: max error
 #: 1.74-1.98 -> 1.31-1.36 m, RMSE 0.38 -> 0.31 m; bench/results/baselines.md).
@@ -313,6 +352,15 @@ class ParticleFilter:
         #: log p(z | earlier measurements) per range of the last finished update (the mean
         #: over its ranges; None when it had none): how well the belief explained them.
         self.last_range_evidence: float | None = None
+        #: The set's estimate (x_m, y_m, theta_rad) of the last update moved by the odometry
+        #: since (None before the first); the recent ranges' innovations against it, in
+        #: configured sigmas and relative to the range; the extra scale error they show.
+        self._tracked_pose: tuple[float, float, float] | None = None
+        window = config.adapt_scale_window_ranges
+        self._innovation_sigmas: deque[float] = deque(maxlen=window)
+        self._innovation_relative: deque[float] = deque(maxlen=window)
+        self._innovation_beacons: deque[int] = deque(maxlen=window)
+        self.adapted_scale_sigma = 0.0
 
     # ------------------------------------------------------------------ initialisation
     @property
@@ -400,11 +448,17 @@ class ParticleFilter:
         self._w_fast_raw = 0.0
         self._ranges_averaged = 0
         self._consistency.clear()
+        self._tracked_pose = None
+        self._innovation_sigmas.clear()
+        self._innovation_relative.clear()
+        self._innovation_beacons.clear()
+        self.adapted_scale_sigma = 0.0
 
     def init_gaussian(self, mean: tuple[float, float, float], covariance: FloatArray) -> None:
         poses = self.rng.multivariate_normal(np.asarray(mean), covariance, self.config.n_particles)
         poses[:, 2] = wrap_angle(poses[:, 2])
         self._reset(poses)
+        self._tracked_pose = (float(mean[0]), float(mean[1]), float(mean[2]))
 
     def free_space(self) -> FreeSpaceSampler:
         if self._free_space is None:
@@ -433,6 +487,11 @@ class ParticleFilter:
             sample_motion(self.state, increment, self.config.odometry, self.rng)
         else:
             sample_composite(self.state, increment, covariance, self.rng)
+        if self._tracked_pose is not None:
+            x, y, theta = self._tracked_pose
+            dx, dy, dtheta = increment
+            cos, sin = math.cos(theta), math.sin(theta)
+            self._tracked_pose = (x + cos * dx - sin * dy, y + sin * dx + cos * dy, theta + dtheta)
         self._slip(increment)
         self._moved()
         everywhere = self.visibility.free_in_box(self.cell_box())
@@ -578,17 +637,67 @@ class ParticleFilter:
             sigma = (
                 ranges.hit_sigma_at(range_m) if self.config.calibrate else ranges.sigma_at(range_m)
             )
+        excess = 0.0
+        if sigma_m is None and not self.config.calibrate and self.config.adapt_scale_sigmas > 0:
+            excess = self.adapted_scale_sigma
+            self._adapt_scale(index, range_m, sigma)
+            if excess > 0.0:
+                sigma = math.hypot(sigma, excess * range_m)
         if self.config.calibrate:
             self._add_log_likelihood(self._calibrated_update(index, range_m, sigma))
         else:
             log_likelihood = self._table.log_likelihood(
-                range_m, self.predicted_range(index), sigma_m
+                range_m, self.predicted_range(index), sigma_m, excess
             )
             self._add_log_likelihood(log_likelihood)
             self._add_detection(index)
         self._batch_ranges += 1
         self._batch_log_sigma += math.log(max(sigma, 1e-6))
         self._batch_indices.add(index)
+
+    def _adapt_scale(self, index: int, range_m: float, sigma_m: float) -> None:
+        """Record this range's innovation against the tracked estimate and update
+        ``adapted_scale_sigma`` from the window (``LocalizerConfig.adapt_scale_sigmas``)."""
+        if self._tracked_pose is None:
+            return
+        x, y, _theta = self._tracked_pose
+        distance = math.sqrt(
+            (x - float(self.beacons.x_m[index])) ** 2
+            + (y - float(self.beacons.y_m[index])) ** 2
+            + float(self._height_sq[index])
+        )
+        residual = range_m - distance
+        self._innovation_sigmas.append(abs(residual) / sigma_m)
+        self._innovation_relative.append(residual / max(distance, 0.1))
+        self._innovation_beacons.append(index)
+        cfg = self.config
+        window = self._innovation_relative
+        if len(window) < cfg.adapt_scale_window_ranges:
+            return
+        scale = 0.0
+        large = statistics.median(self._innovation_sigmas) / _MAD_TO_SIGMA >= cfg.adapt_scale_sigmas
+        # Taken up when the innovations are of one sign (a scale error makes every range
+        # long, or every one short); kept while they stay that large.
+        if large and (self.adapted_scale_sigma > 0.0 or self._one_sign()):
+            rms = math.sqrt(statistics.median([e * e for e in window])) / _MAD_TO_SIGMA
+            scale = min(rms, cfg.adapt_scale_max)
+        self.adapted_scale_sigma = scale
+
+    def _one_sign(self) -> bool:
+        """Are the window's innovations of one sign: that share of them, and the median of
+        each beacon's (three beacons or more)? A pose error makes the ranges from beacons on
+        opposite sides long and short; a scale error makes them all long, or all short."""
+        window = self._innovation_relative
+        longer = sum(1 for e in window if e > 0.0)
+        if max(longer, len(window) - longer) < self.config.adapt_scale_one_sign * len(window):
+            return False
+        by_beacon: dict[int, list[float]] = {}
+        for index, relative in zip(self._innovation_beacons, window, strict=True):
+            by_beacon.setdefault(index, []).append(relative)
+        if len(by_beacon) < 3:
+            return False
+        signs = {statistics.median(values) > 0.0 for values in by_beacon.values()}
+        return len(signs) == 1
 
     def _calibrated_update(self, index: int, range_m: float, sigma_m: float) -> FloatArray:
         """Marginal log-likelihood per particle, and theta's Kalman update (module doc)."""
@@ -851,6 +960,7 @@ class ParticleFilter:
         # log p(this update's measurements | the past): the chain rule over its measurements.
         self._track_likelihood(log_sum_before - self._log_sum)
         estimate = self.estimate(t_s, weights)
+        self._tracked_pose = (estimate.x_m, estimate.y_m, estimate.theta_rad)
         # Only an update with ranges can say where to inject (a timeout-only one has no
         # annuli: its proposal would be uniform over the map, while the set may be tracking).
         fraction = self.inject_fraction() if self.last_range_evidence is not None else 0.0

@@ -171,10 +171,13 @@ class RangeLikelihoodTable:
         measured_m: float,
         predicted_m: FloatArray | Float32Array,
         sigma_m: float | None = None,
+        excess_scale: float = 0.0,
     ) -> FloatArray:
         """log p(z | detected) per particle (without the detection probability).
 
         ``predicted_m`` is overwritten (it is scratch space the caller no longer needs).
+        ``excess_scale``: a further range scale error (a fraction) in quadrature with sigma,
+        the echo tail's scale left as it was (the filter's adapted one).
         """
         noise = self.noise
         if not 0.0 <= measured_m <= noise.z_max_m:
@@ -184,6 +187,8 @@ class RangeLikelihoodTable:
             hit_sigma = noise.hit_sigma_at(measured_m)
         else:
             sigma = hit_sigma = max(sigma_m, 1e-6)
+        if excess_scale > 0.0:
+            sigma = math.hypot(sigma, excess_scale * measured_m)
         table, low, inv_step = self._table(sigma, noise.tail_scale_sigmas * hit_sigma / sigma)
         # index = (z - r - low) / step + 0.5, truncated, clamped to the table's ends by take
         # (numpy 2: clipping in take is cheaper than clamping the floats first; truncation

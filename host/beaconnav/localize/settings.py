@@ -194,6 +194,36 @@ PARAMETERS: tuple[Parameter, ...] = (
         "integer",
         minimum=2,
     ),
+    P(
+        "filter",
+        "adapt_scale_sigmas",
+        "sigma",
+        "uncalibrated: innovations this large (robust RMS, configured sigmas) and of one sign "
+        "add their scale error to sigma; 0: off",
+        minimum=0.0,
+    ),
+    P(
+        "filter",
+        "adapt_scale_window_ranges",
+        "ranges",
+        "uncalibrated: recent ranges that test and the added scale error use",
+        "integer",
+        minimum=2,
+    ),
+    P(
+        "filter",
+        "adapt_scale_one_sign",
+        "1",
+        "uncalibrated: share of the window's innovations of one sign that takes it up",
+        minimum=0.0,
+    ),
+    P(
+        "filter",
+        "adapt_scale_max",
+        "1",
+        "uncalibrated: largest range scale error added",
+        minimum=0.0,
+    ),
     # Injection (augmented MCL).
     P(
         "injection",
