@@ -57,9 +57,11 @@ iSAM2's RMSE on the simulated worlds with nothing to calibrate). So an offset es
 within ``offset_zero_sigmas`` range sigmas of 0 (known to half a sigma) is taken as 0:
 theta conditioned on it, which also moves what correlates with it (the scale). A beacon's
 offset is estimated again once the median of its recent residuals is far from 0 and their
-spread small (a constant offset); an estimated offset whose residuals spread widely (a
-beacon not where the deployment says: the error depends on where the robot is) is dropped,
-and the robust likelihood takes that beacon's ranges as outliers.
+spread small (a constant offset) and within a few prior sigmas (a larger one is no residual
+on the board's offset); an estimated offset whose residuals spread widely, or whose recent
+residuals stay far from 0 (its ranges rejected: the offset does not explain them), is dropped
+(a beacon not where the deployment says: the error depends on where the robot is), and the
+robust likelihood takes that beacon's ranges as outliers.
 
 A scale error nobody configured (``adapt_scale_*``, the uncalibrated filter). Ranges a few
 percent long make every range long in proportion; told a sigma far below that (1 cm for
@@ -210,6 +212,19 @@ class LocalizerConfig:
     adapt_scale_window_ranges: int = 20
     adapt_scale_max: float = 0.25
     adapt_scale_one_sign: float = 0.7
+    #: An estimated offset is also dropped, before its window is full, once the median of at
+    #: least this many of its beacon's recent residuals (against the offset as estimated) is
+    #: more than ``offset_drop_sigmas`` sigmas from 0: its ranges are rejected, so the offset
+    #: does not explain them, and waiting for the full window let a moved beacon's offset
+    #: absorb its ranges once their residual drifted within reach (bench "beacon 3 mounted
+    #: 0.35 m off", world 0: -17 -> -161 mm at 10.5-11.75 s, the drop at 11.75 s).
+    #: >= offset_window_ranges: only the full window's spread test.
+    offset_drop_min_ranges: int = 10
+    #: A fixed offset is estimated again only if the median that unlocks it is within this
+    #: many ``offset_prior_sigma_m`` of 0: a larger one is no residual on the board's own
+    #: offset but a beacon not where the deployment says, whose residuals held still for a
+    #: window (tests/host/localize/test_calibration.py, world seed 3: -0.31 m taken up at 66 s).
+    offset_unlock_max_prior_sigmas: float = 3.0
 
     @property
     def slip_probability(self) -> float:
@@ -236,6 +251,8 @@ class LocalizerConfig:
             raise ValueError("adapt_scale_window_ranges must be >= 2, adapt_scale_sigmas >= 0")
         if self.adapt_scale_max < 0.0 or not 0.0 <= self.adapt_scale_one_sign <= 1.0:
             raise ValueError("adapt_scale_max must be >= 0, adapt_scale_one_sign in [0, 1]")
+        if self.offset_drop_min_ranges < 1:
+            raise ValueError("offset_drop_min_ranges must be >= 1")
 
 
 #: median |N(0, 1)|: a median absolute value over it is a robust RMS.
@@ -395,6 +412,17 @@ class ParticleFilter:
         recent.append(residual_m)
         full = len(recent) == cfg.offset_window_ranges
         median = spread = 0.0
+        if (
+            self.offset_free[index]
+            and cfg.offset_drop_min_ranges <= len(recent)
+            and not full
+            and abs(statistics.median(recent)) > cfg.offset_drop_sigmas * sigma_m
+        ):
+            # Its ranges are not explained by the offset as estimated (they are rejected):
+            # dropped now, before their residual drifts within reach and the offset takes
+            # them up (a beacon mounted elsewhere; the full window's spread test comes later).
+            self._fix_offset(index)
+            return
         if full:
             # statistics, not numpy: on 30 values np.median costs ~40 us of overhead per call,
             # ~13x this, twice per range on the hot path.
@@ -418,6 +446,7 @@ class ParticleFilter:
         elif (
             full
             and abs(median) >= cfg.offset_unlock_sigmas * sigma_m
+            and abs(median) <= cfg.offset_unlock_max_prior_sigmas * cfg.offset_prior_sigma_m
             and spread <= cfg.offset_spread_sigmas * sigma_m
         ):
             mean[column] += median

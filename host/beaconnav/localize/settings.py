@@ -188,6 +188,21 @@ PARAMETERS: tuple[Parameter, ...] = (
     ),
     P(
         "filter",
+        "offset_drop_min_ranges",
+        "ranges",
+        "calibration: an offset whose median residual over this many is beyond drop sigmas goes",
+        "integer",
+        minimum=1,
+    ),
+    P(
+        "filter",
+        "offset_unlock_max_prior_sigmas",
+        "prior sigma",
+        "calibration: largest median residual (x the offset prior sigma) that unlocks an offset",
+        minimum=0.0,
+    ),
+    P(
+        "filter",
         "offset_window_ranges",
         "ranges",
         "calibration: a beacon's recent residuals those tests use",

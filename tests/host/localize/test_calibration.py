@@ -153,6 +153,44 @@ def test_that_a_beacon_mounted_elsewhere_gets_no_offset_and_its_ranges_are_rejec
     assert math.sqrt(calibrated_ms) <= 2.0 * math.sqrt(plain_ms)
 
 
+@pytest.mark.parametrize("seed", [0, 3])
+def test_that_a_beacon_mounted_elsewhere_never_gets_an_offset_that_takes_up_its_ranges(
+    seed: int,
+) -> None:
+    # Beacon 3 is 0.35 m from where the deployment says: its residuals (-0.33 to -0.14 m here)
+    # are no offset the host estimates (a residual of a few cm on the board's own). Its offset
+    # was dropped only once its window of 30 ranges was full (11.75 s): on world 0 its residual
+    # drifted within reach before that and the offset took up -0.161 m (10.5-11.75 s); on
+    # world 3 the dropped offset was estimated again at 66 s from 30 residuals that held still
+    # at -0.31 m. Now it is dropped once 10 of its residuals have a median beyond the drop
+    # test's 3 sigmas (3.75 s), and an offset beyond 3 prior sigmas is never unlocked.
+    run = _run(loops=3, seed=seed)
+    told = ring_deployment_8()
+    told = replace(
+        told, beacons=[replace(b, x=b.x + 0.35) if b.id == 3 else b for b in told.beacons]
+    )
+    config = LocalizerConfig(
+        n_particles=1000,
+        calibrate=True,
+        ranges=RangeNoise(sigma0_m=0.01, sigma_per_m=0.0, z_max_m=10.0),
+        odometry=GOOD_ODOMETRY,
+        **NO_SLIPS,
+    )
+    start = run.poses_at([0.0])[0]
+    localizer = Localizer(told, config=config, seed=2, initial_pose=(start[0], start[1], start[2]))
+    column = 1 + localizer.beacons.ids.tolist().index(3)
+    largest_m = 0.0
+    fixed_at_s = math.inf
+    for event in run.events():
+        estimate = localizer.feed(event)
+        largest_m = max(largest_m, abs(float(localizer.filter.calib_mean[column])))
+        if estimate is not None and not localizer.filter.offset_free[column - 1]:
+            fixed_at_s = min(fixed_at_s, estimate.t_s)
+    assert largest_m < 0.05  # 0.017 / 0.019 m now; 0.161 / 0.319 m before
+    assert fixed_at_s < 5.0
+    assert not localizer.filter.offset_free[column - 1]
+
+
 def test_that_correcting_undoes_distorting_and_blocks_compose() -> None:
     events: list[Event] = [
         RangeEvent(0.0, 4, 0, 2.0, math.nan, 0, 0),
