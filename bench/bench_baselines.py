@@ -389,18 +389,52 @@ def attainability(
     )
 
 
+def efficient_ratios(runs: list[Attainability]) -> np.ndarray:
+    """Per draw, the max / RMSE of an estimator that attains the bound, over a dataset's runs
+    pooled as the methods' rows are (RMSE over all runs, the largest max)."""
+    efficient_rmse = np.sqrt(np.mean([r.efficient_rmse_m**2 for r in runs], axis=0))
+    efficient_max = np.max([r.efficient_max_m for r in runs], axis=0)
+    ratios: np.ndarray = efficient_max / efficient_rmse
+    return ratios
+
+
 def attainability_line(runs: list[Attainability]) -> str:
     """The bound of a dataset's runs (seeds) pooled as the methods' rows are (RMS over all,
     the largest peak), and the 5 / 50 / 95 % of an efficient estimator's pooled max / RMSE."""
     rms = _pooled_rms(runs)
     peak = max(r.peak_m for r in runs)
-    efficient_rmse = np.sqrt(np.mean([r.efficient_rmse_m**2 for r in runs], axis=0))
-    efficient_max = np.max([r.efficient_max_m for r in runs], axis=0)
-    low, mid, high = np.percentile(efficient_max / efficient_rmse, [5.0, 50.0, 95.0])
+    ratios = efficient_ratios(runs)
+    low, mid, high = np.percentile(ratios, [5.0, 50.0, 95.0])
     return (
         f"bound: RMS {_length(rms)}, peak / RMS {peak / rms:.1f}; an efficient estimator's "
-        f"max / RMSE {mid:.1f} ({low:.1f}-{high:.1f}, 5-95 % of {len(efficient_rmse)} draws)"
+        f"max / RMSE {mid:.1f} ({low:.1f}-{high:.1f}, 5-95 % of {len(ratios)} draws)"
     )
+
+
+#: The issue's goals for the causal filter: RMSE within this factor of iSAM2's, and max
+#: error below this many RMSE ("never diverging").
+RMSE_GOAL_VS_ISAM2 = 1.1
+MAX_GOAL_RMSE = 3.0
+
+
+def goals_line(
+    rmse_m: float, worst_m: float, isam2_rmse_m: float, bound: list[Attainability] | None
+) -> str:
+    """The two goals, each met or not, and beside max / RMSE whether it is within what an
+    estimator that attains the bound has (at or below the 95th percentile of its draws: no
+    worse than such an estimator; the goal as written stays < 3)."""
+    versus = rmse_m / isam2_rmse_m
+    ratio = worst_m / rmse_m
+    text = (
+        f"RMSE / iSAM2 {versus:.2f} (goal <= {RMSE_GOAL_VS_ISAM2:g}: "
+        f"{'met' if versus <= RMSE_GOAL_VS_ISAM2 else 'not met'}); max / RMSE {ratio:.1f} "
+        f"(goal < {MAX_GOAL_RMSE:g}: {'met' if ratio < MAX_GOAL_RMSE else 'not met'}"
+    )
+    if bound:
+        low, high = np.percentile(efficient_ratios(bound), [5.0, 95.0])
+        where = "above" if ratio > high else "below" if ratio < low else "within"
+        text += f"; {where} the {low:.1f}-{high:.1f} (5-95 %) of an estimator at the bound"
+    return text + ")"
 
 
 def _bound_notes(bounds: dict[str, list[Attainability]]) -> str:
@@ -659,6 +693,11 @@ def main(argv: list[str] | None = None) -> None:
         "",
         "## Filter vs iSAM2 (RMSE pooled over the seeds; goal <= 1.1) and max / RMSE (goal < 3)",
         "",
+        "Each filter line says of each goal whether it is met, and beside max / RMSE whether "
+        "it is within the 5-95 % range of an estimator that attains the bound (above its 95 % "
+        "is worse than such an estimator; within it, the max is the statistical extreme an "
+        "estimator at the bound also has, which may still fail < 3).",
+        "",
         "Beside them, the posterior Cramer-Rao bound along each dataset's truth "
         "(`beaconnav.localize.pcrb`, as `beaconnav score` computes it: every range the methods "
         "get a heard ping, the start known exactly): its RMS, its own peak / RMS (no estimator "
@@ -686,12 +725,10 @@ def main(argv: list[str] | None = None) -> None:
         for ours in ("beaconnav filter", "beaconnav filter + self-calibration"):
             rmse, worst = pooled(dataset, ours)
             each = [r.rmse_m for r in rows if r.dataset == dataset and r.method == ours]
-            holds = rmse <= 1.1 * isam2 and worst < 3.0 * rmse
             versus = f", RMSE / bound {rmse / _pooled_rms(bounds[dataset]):.2f}" if bound else ""
             lines.append(
-                f"- {dataset}, {ours}: RMSE / iSAM2 {rmse / isam2:.2f}, max / RMSE "
-                f"{worst / rmse:.1f}{versus} (RMSE over {len(each)} runs {min(each):.3f}-"
-                f"{max(each):.3f} m) — goal {'met' if holds else 'not met'}"
+                f"- {dataset}, {ours}: {goals_line(rmse, worst, isam2, bounds.get(dataset))}"
+                f"{versus} (RMSE over {len(each)} runs {min(each):.3f}-{max(each):.3f} m)"
             )
     if not speeds:
         results.parent.mkdir(parents=True, exist_ok=True)

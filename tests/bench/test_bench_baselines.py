@@ -92,3 +92,24 @@ def test_range_fit_recovers_a_scale_an_offset_and_the_spread() -> None:
     assert scale == pytest.approx(1.07, abs=0.005)
     assert offset_m == pytest.approx(0.03, abs=0.06)
     assert spread_m == pytest.approx(0.5, rel=0.05)
+
+
+def test_the_goals_line_says_of_each_goal_whether_it_is_met_and_how_the_max_compares() -> None:
+    def run(rmse: list[float], worst: list[float]) -> bench.Attainability:
+        zeros = np.zeros(len(rmse))
+        return bench.Attainability(zeros, zeros, np.array(rmse), np.array(worst), "")
+
+    # An efficient estimator's max / RMSE over these 3 draws: 2.5, 3.0, 3.5 (5-95 %: 2.55-3.45,
+    # printed 2.5-3.5).
+    efficient = [run([0.002, 0.002, 0.002], [0.005, 0.006, 0.007])]
+    # RMSE 1.0x iSAM2 (met), max 3.2 RMSE: not met, but within what the efficient one has.
+    line = bench.goals_line(0.004, 0.0128, 0.004, efficient)
+    assert line.startswith("RMSE / iSAM2 1.00 (goal <= 1.1: met); max / RMSE 3.2 (goal < 3: not")
+    assert "; within the 2.5-3.5 (5-95 %) of an estimator at the bound" in line
+    # 1.2x iSAM2 (not met) and max 5 RMSE: worse than an estimator at the bound.
+    line = bench.goals_line(0.0048, 0.024, 0.004, efficient)
+    assert "RMSE / iSAM2 1.20 (goal <= 1.1: not met)" in line
+    assert "max / RMSE 5.0 (goal < 3: not met; above the 2.5-3.5" in line
+    # max 2.0 RMSE: the goal met, below the efficient range; no bound: no comparison.
+    assert "(goal < 3: met; below the" in bench.goals_line(0.004, 0.008, 0.004, efficient)
+    assert bench.goals_line(0.004, 0.008, 0.004, None).endswith("(goal < 3: met)")
