@@ -94,6 +94,10 @@ static board_t* g_robot;
 static FILE* g_frames;
 static FILE* g_truth;
 static int g_pty_master = -1;
+/* Board steps that ended more than an instruction past their stop (run_board_until): the
+ * events due there would fire late by the board's clock. A model bug: should stay 0. */
+static unsigned long g_overshoots;
+#define OVERSHOOT_LIMIT_CYCLES 16
 static unsigned long g_pty_dropped;
 static double g_speed_mm_per_us;
 
@@ -235,11 +239,16 @@ static void no_sleep(avr_t* avr, avr_cycle_count_t how_long) {
   (void)how_long; /* flat out: the main loop paces --realtime runs itself */
 }
 
+/* run_board_until's stop at its target cycle. simavr runs the cycle timers after each
+ * instruction and then, if the core sleeps, jumps it to the next timer still queued. When the
+ * instruction just before the target is SLEEP, this timer fires in that same step and the jump
+ * went on to the core's next timer of its own (up to ~1 ms later, a Timer 0 tick): the board
+ * overshot the target, and the events due at the target (a radio's TX_DS) fired that late,
+ * stamped by the board's overshot clock (a PING's TX_DS 944 us late made a range 322 mm
+ * short). A sleeping core is stopped one cycle later instead: one more turn of this timer. */
 static avr_cycle_count_t stop_here(avr_t* avr, avr_cycle_count_t when, void* param) {
-  (void)avr;
-  (void)when;
   (void)param;
-  return 0;
+  return avr->state == cpu_Sleeping ? when + 1 : 0;
 }
 
 static void on_robot_uart(struct avr_irq_t* irq, uint32_t value, void* param) {
@@ -499,6 +508,7 @@ static void run_board_until(board_t* board, uint64_t target) {
     }
     avr_run(avr);
   }
+  if (avr->cycle > target + OVERSHOOT_LIMIT_CYCLES) ++g_overshoots;
 }
 
 /* The injected hang: the main loop gets stuck (interrupts keep running), as when a driver call
@@ -695,6 +705,10 @@ int main(int argc, char** argv) {
   g_air.rng = &g_rng_radio;
   g_frames = open_out(opt.frames_out, "wb");
   g_truth = open_out(opt.truth_out, "w");
+  /* --realtime: every truth line reaches the file at once. Flushing only while waiting for the
+   * wall clock left a loaded host (the simulator behind the wall clock, never waiting) up to a
+   * buffer's worth (~1.3 simulated s) behind what a follower of the file saw (truth_time_s). */
+  if (g_truth != NULL && opt.realtime) setvbuf(g_truth, NULL, _IOLBF, 0);
   FILE* radio_log = open_out(opt.radio_log, "w");
 
   g_robot = &g_boards[g_n_boards++];
@@ -799,6 +813,11 @@ int main(int argc, char** argv) {
               g_boards[i].config_acked == 2 ? "refused" : "not acknowledged");
       status = 1;
     }
+  }
+  if (g_overshoots) {
+    fprintf(stderr, "beaconnav-sim: %lu board steps ran past their stop (a model bug)\n",
+            g_overshoots);
+    status = 1;
   }
   if (g_clock.late_events) {
     fprintf(stderr, "beaconnav-sim: %lu events queued in the past (a model bug)\n",

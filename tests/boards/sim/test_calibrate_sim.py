@@ -19,7 +19,13 @@ from pathlib import Path
 
 from beaconnav.protocol.constants import SOUND_DEFAULT_TEMPERATURE_cC
 from beaconnav.protocol.sound import speed_of_sound_mps
-from tests.boards.sim.simrun import read_run, start_realtime_sim, static_scene, truth_time_s
+from tests.boards.sim.simrun import (
+    read_run,
+    run_sim,
+    start_realtime_sim,
+    static_scene,
+    truth_time_s,
+)
 
 TRIGGER_DELAY_US = 100.0
 THRESHOLD_US_PER_M = 20.0
@@ -132,3 +138,24 @@ def test_that_calibrate_on_the_pty_recovers_the_injected_offset_and_scale(
     measuring_ack = [i for i, kind in enumerate(types) if kind == "ACK"][1]
     before = [f.fields["range_mm"] for f in run.frames[:measuring_ack] if f.type == "RANGE"]
     assert before and min(before) > NEAR_M * 1000.0 + 30.0, before
+
+
+def test_that_the_robot_held_at_half_a_metre_ranges_it_alike_on_every_ping(
+    sim_binary: Path, avr_out: Path, tmp_path: Path
+) -> None:
+    # Fixture: the scene above with the robot held at 0.5 m, flat out, no host (the board's own
+    # gates). Its 184th ping (9.2 s) is one where the robot's core went to sleep one cycle
+    # before the simulator's stop: the board ran on 944 us to its next timer, the radio's TX_DS
+    # fired that late, and the range came out 322 mm short (the firmware's jitter gate turned
+    # it into a RANGE_TIMEOUT here; with calibrate's measuring gates it was a RANGE, and one
+    # such range among the 5 verification ranges failed the verify by 64 mm on a loaded host,
+    # where the host's timing moves the pings against the board's timers).
+    held = scene()
+    held["trajectory"] = [{"t": 0.0, "x": NEAR_M, "y": 0.0, "theta_deg": 180.0}]
+    # Test
+    run = run_sim(sim_binary, avr_out, held, tmp_path, 9.6)
+    # Assert: every ping a range, all alike (the simulator's exit status 0 also says no board
+    # ran past its stop).
+    ranges = [r["range_mm"] for r in run.of_type("RANGE")]
+    assert len(ranges) >= 185 and not run.of_type("RANGE_TIMEOUT"), run.of_type("RANGE_TIMEOUT")
+    assert max(ranges) - min(ranges) <= 0.5, (min(ranges), max(ranges))
