@@ -148,6 +148,8 @@ class CalibrationRun:
     verify_errors_mm: tuple[float, ...]
     #: samples left out of the fit as reflections (drop_stand_outliers)
     outliers_dropped: int = 0
+    #: verification ranges left out of verify_errors_mm by the same rule
+    verify_outliers_dropped: int = 0
 
 
 def _collect(
@@ -199,7 +201,9 @@ def run_calibration(
     measure at every distance again with it. ``place_robot(d)`` returns once the robot stands
     at d (the CLI asks the person; tests move a simulated robot); ranges that arrive in the
     settle_s after it (measured while the robot was still being moved) are dropped, and so are
-    ranges more than outlier_mm from their stand's median (reflections) before the fit."""
+    ranges more than outlier_mm from their stand's median (reflections), before the fit and
+    before each verification mean alike: one reflection among the verification ranges would
+    otherwise report the stored calibration tens of mm off."""
     if len(set(distances_mm)) < 2:
         raise BeaconnavError("give two or more different --distances-mm")
     _send(link, calibration_fields(UNIT, MEASURING_GATES, bandgap_mV), "measuring")
@@ -215,15 +219,22 @@ def run_calibration(
     )
     _send(link, calibration_fields(sent, MEASURING_GATES, bandgap_mV), "fitted")
     errors = []
+    verify_dropped = 0
     for distance in reversed(distances_mm):
         place_robot(distance)
         _settle(link, settle_s)
         again = _collect(link, beacon_id, samples_per_distance, timeout_s, distance)
-        errors.append(float(np.mean([s.range_mm for s in again])) - distance)
+        kept_again, dropped_again = drop_stand_outliers(again, outlier_mm)
+        verify_dropped += dropped_again
+        errors.append(float(np.mean([s.range_mm for s in kept_again])) - distance)
     # The user's gates go on last, so a mistake in them cannot spoil the measurement.
     _send(link, calibration_fields(sent, gates, bandgap_mV), "final")
     return CalibrationRun(
-        fit=fit, sent=sent, verify_errors_mm=tuple(reversed(errors)), outliers_dropped=dropped
+        fit=fit,
+        sent=sent,
+        verify_errors_mm=tuple(reversed(errors)),
+        outliers_dropped=dropped,
+        verify_outliers_dropped=verify_dropped,
     )
 
 

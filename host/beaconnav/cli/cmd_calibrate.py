@@ -6,11 +6,12 @@ With the robot's SRF04 at each taped distance from the beacon in turn (the comma
 goes on), it records ranges with the calibration switched off, fits offset and scale by least
 squares (``beaconnav.calibration``; a range more than --outlier-mm from its distance's median is
 a room reflection and left out), stores them on the board (CALIBRATION, ACKed after the
-EEPROM save), and records at every distance again to show the error left. Nothing is stored
-when the board refuses a value, and the board keeps the calibration it had only if the very
-first request is refused: during the run it measures with none. It ends by storing the
-firmware's default gates with the fit. The beacon must be in the robot's schedule (CONFIG
-beacon_ids).
+EEPROM save), and records at every distance again to show the error left (the mean of the
+ranges within --outlier-mm of that distance's median: a reflection is left out there too).
+Nothing is stored when the board refuses a value, and the board keeps the calibration it had
+only if the very first request is refused: during the run it measures with none. It ends by
+storing the firmware's default gates with the fit. The beacon must be in the robot's schedule
+(CONFIG beacon_ids).
 
     beaconnav calibrate --port /dev/ttyACM0 --from-deployment deployment.yaml \\
         --board-offset-us 12.5 --board-scale 1.0 --temperature-c 21
@@ -104,8 +105,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--outlier-mm",
         type=float_in(1.0, 1000.0),
         default=STAND_OUTLIER_MM,
-        help=f"leave out of the fit a range this far from its distance's median: a reflection "
-        f"taken when the direct burst was missed ({STAND_OUTLIER_MM:g})",
+        help=f"leave out of the fit and of the verification a range this far from its "
+        f"distance's median: a reflection taken when the direct burst was missed "
+        f"({STAND_OUTLIER_MM:g})",
     )
     parser.add_argument("--json-out", help="write the fit and the verification as JSON here")
     handover = parser.add_argument_group(
@@ -184,6 +186,7 @@ def run(args: argparse.Namespace) -> int:
         "scale": result.sent.scale,
         "fit_rms_mm": result.fit.rms_mm(),
         "outliers_dropped": result.outliers_dropped,
+        "verify_outliers_dropped": result.verify_outliers_dropped,
         "verify_error_mm": dict(
             zip((str(d) for d in args.distances_mm), result.verify_errors_mm, strict=True)
         ),

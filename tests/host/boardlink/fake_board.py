@@ -40,6 +40,8 @@ class FakeBoard:
     #: The robot sends STATUS every second; quicker here.
     status_period_s: float = 0.2
     jitter_us: float = 0.0
+    #: Every this many ranges one is a room reflection 180 mm long (0: none).
+    reflection_every: int = 0
     seed: int = 1
     #: What the board runs with (CALIBRATION sets it) and the last applied requests.
     offset_us: float = 0.0
@@ -164,9 +166,11 @@ class FakeBoard:
                 self.distance_mm / (SPEED_MM_PER_US * self.true_scale) + self.true_offset_us
             )
             raw_tof_us += float(self._rng.normal(0.0, self.jitter_us)) if self.jitter_us else 0.0
+            self._seq += 1
+            if self.reflection_every and self._seq % self.reflection_every == 0:
+                raw_tof_us += 180.0 / (SPEED_MM_PER_US * self.true_scale)
             tof_us = raw_tof_us - self.offset_us
             range_mm = SPEED_MM_PER_US * tof_us * self.scale
-        self._seq += 1
         return {
             "t_us": self._seq * 50000,
             "beacon_id": self.beacon_id,

@@ -94,6 +94,33 @@ def test_that_calibrating_a_robot_recovers_its_offset_and_scale_and_verifies_wit
         assert board.applied[-1]["max_jitter_mm"] == Gates().max_jitter_mm  # user's gates last
 
 
+def test_that_a_reflection_among_the_verification_ranges_is_left_out_of_the_verify_error() -> None:
+    # Fixture: an exact robot (no jitter) whose every 4th range is a reflection 180 mm long: each
+    # stand of 8 ranges has 2, at whatever point of the run it starts.
+    with (
+        FakeBoard(true_offset_us=40.0, true_scale=1.015, reflection_every=4) as board,
+        open_link(board) as link,
+    ):
+        assert link.wait_until_booted(2.0) is not None
+        # Test
+        run = run_calibration(
+            link,
+            board.beacon_id,
+            [500.0, 1500.0],
+            samples_per_distance=8,
+            place_robot=board.place,
+            gates=Gates(),
+            bandgap_mV=1100,
+            timeout_s=5.0,
+            settle_s=0.1,
+        )
+    # Assert: 2 reflections per stand out of the fit and out of the verification, which is
+    # then as exact as the wire's rounding (with them in, 45 mm: 180 mm / 4).
+    assert (run.outliers_dropped, run.verify_outliers_dropped) == (4, 4)
+    assert run.fit.rms_mm() < 1e-6
+    assert all(abs(error) < 0.5 for error in run.verify_errors_mm), run.verify_errors_mm
+
+
 def test_that_a_fit_the_board_refuses_leaves_the_board_as_it_was() -> None:
     # Ranges 2.5 times too short need a scale of 2.5: the board's 0.5..2.0 check refuses it;
     # the board keeps the measuring calibration (unit) and the error says which field.
