@@ -103,7 +103,7 @@ from beaconnav.localize.maps import FreeSpaceSampler, LocalizerMap
 from beaconnav.localize.modes import detect_two_modes
 from beaconnav.localize.motion import OdometryNoise, sample_composite, sample_motion
 from beaconnav.localize.resample import RESAMPLERS, effective_sample_size
-from beaconnav.localize.sensor import RangeLikelihoodTable, RangeNoise
+from beaconnav.localize.sensor import CoreShare, RangeLikelihoodTable, RangeNoise
 
 InjectionProposal = Callable[[int, np.random.Generator], FloatArray]
 
@@ -142,8 +142,8 @@ class LocalizerConfig:
     min_inject_fraction: float = 0.15
     #: Injection also needs the belief to have failed to explain at least
     #: ``inject_min_inconsistent`` of the last ``inject_window_updates`` updates with ranges
-    #: (their ranges no likelier than twice the outlier floor, as ``ranges_rejected`` counts
-    #: them), from two beacons or more: one range off, or one biased beacon, is not a
+    #: (their ranges no likelier, per range, than twice the outlier floor), from two
+    #: beacons or more: one range off, or one biased beacon, is not a
     #: kidnap. 0: the likelihood averages alone decide (plain augmented MCL).
     inject_window_updates: int = 8
     inject_min_inconsistent: int = 3
@@ -359,6 +359,9 @@ class ParticleFilter:
         self._batch_miss_evidence = 0.0
         self._batch_log_sigma = 0.0
         self._batch_indices: set[int] = set()
+        #: Per range of the open update, the core's share of its likelihood per particle
+        #: (a table lookup deferred, or the calibrated path's array; None: out of 0..z_max).
+        self._batch_core: list[CoreShare | Float32Array | None] = []
         #: Per recent update with ranges: (ranges inconsistent with the belief?, beacons).
         self._consistency: deque[tuple[bool, frozenset[int]]] = deque(
             maxlen=config.inject_window_updates
@@ -378,6 +381,9 @@ class ParticleFilter:
         self._innovation_relative: deque[float] = deque(maxlen=window)
         self._innovation_beacons: deque[int] = deque(maxlen=window)
         self.adapted_scale_sigma = 0.0
+        #: Ranges of the last finished update that the robust mixture's tail (echo or
+        #: outlier) explains more than the sensor's core, under the posterior weights.
+        self.last_ranges_rejected = 0
 
     # ------------------------------------------------------------------ initialisation
     @property
@@ -482,6 +488,7 @@ class ParticleFilter:
         self._innovation_relative.clear()
         self._innovation_beacons.clear()
         self.adapted_scale_sigma = 0.0
+        self._batch_core = []
 
     def init_gaussian(self, mean: tuple[float, float, float], covariance: FloatArray) -> None:
         poses = self.rng.multivariate_normal(np.asarray(mean), covariance, self.config.n_particles)
@@ -675,9 +682,10 @@ class ParticleFilter:
         if self.config.calibrate:
             self._add_log_likelihood(self._calibrated_update(index, range_m, sigma))
         else:
-            log_likelihood = self._table.log_likelihood(
+            log_likelihood, core = self._table.lookup(
                 range_m, self.predicted_range(index), sigma_m, excess
             )
+            self._batch_core.append(core)
             self._add_log_likelihood(log_likelihood)
             self._add_detection(index)
         self._batch_ranges += 1
@@ -764,7 +772,9 @@ class ParticleFilter:
         prior_sum = float(weights.sum())
         # The residual against the set before this range, outliers and all.
         self._select_offset(index, float(np.einsum("i,i", weights, residual)) / prior_sum, sigma_m)
-        weights *= hit / density
+        core_share = hit / density
+        self._batch_core.append(core_share)
+        weights *= core_share
         weights_sum = float(weights.sum())
         hit_probability = weights_sum / prior_sum
         if hit_probability > 1e-6:
@@ -883,8 +893,8 @@ class ParticleFilter:
 
     @property
     def outlier_log_density(self) -> float:
-        """log of twice the outlier floor: a range whose evidence log p(z | past) is below
-        it was explained no better than by an outlier (the runner counts it rejected)."""
+        """log of twice the outlier floor: an update whose ranges' evidence log p(z | past)
+        is below it (per range) was explained no better than by outliers (:meth:`lost`)."""
         return math.log(2.0 * self.config.ranges.outlier_density())
 
     def lost(self) -> bool:
@@ -942,6 +952,26 @@ class ParticleFilter:
         raw += (1.0 - (1.0 - alpha) ** ranges) * (w_avg - raw)
         return raw, raw / (1.0 - (1.0 - alpha) ** self._ranges_averaged)
 
+    def _count_rejected(self, weights: FloatArray) -> int:
+        """How many of the update's ranges the tail explains more than the core: the core's
+        share of each range's likelihood (w_hit N / the mixture, per particle) averaged under
+        the posterior ``weights`` below 1/2. Per range, so one outlier among good ranges of
+        the same update is rejected alone; one lookup and one dot product per range."""
+        shares, self._batch_core = self._batch_core, []
+        if not shares:
+            return 0
+        weights32 = weights.astype(np.float32)
+        rejected = 0
+        for share in shares:
+            if share is None:
+                mean = 0.0
+            elif isinstance(share, CoreShare):
+                mean = share.mean(weights32)
+            else:
+                mean = float(np.einsum("i,i", weights32, share))
+            rejected += mean < 0.5
+        return rejected
+
     def _regularised(self, state: FloatArray, estimate: PoseEstimate) -> FloatArray:
         """Resampled ``state`` (3, n) moved as ``regularise_below_ess`` says: a Gaussian kernel
         around each copy, bandwidth h = (4 / (ESS (d + 2)))^(1 / (d + 4)) for d = 3 (optimal
@@ -988,6 +1018,7 @@ class ParticleFilter:
         log_sum_before, log_sum, weights = self._normalise()
         # log p(this update's measurements | the past): the chain rule over its measurements.
         self._track_likelihood(log_sum_before - self._log_sum)
+        self.last_ranges_rejected = self._count_rejected(weights)
         estimate = self.estimate(t_s, weights)
         self._tracked_pose = (estimate.x_m, estimate.y_m, estimate.theta_rad)
         # Only an update with ranges can say where to inject (a timeout-only one has no

@@ -10,8 +10,9 @@ recent ranges put the robot:
    width = its sigma), each beacon's annulus in turn;
 2. each candidate weighted by how well it explains *all* recent ranges (the Gaussian part of
    the range model with sigma widened by how far the robot may have moved since the range
-   was taken, plus a floor so one bad range cannot veto a candidate), and by the map's free
-   space;
+   was taken, taken relative to the peak of the range's own Gaussian so that an old, widened
+   range counts for less than a fresh one, plus a floor so one bad range cannot veto a
+   candidate), and by the map's free space;
 3. ``count`` of them resampled by weight, any heading.
 
 With three or more consistent ranges the weight concentrates where the annuli cross (the
@@ -20,15 +21,18 @@ is exactly what those ranges know. Only with no recent range at all does it fall
 uniform free space.
 
 Given the current set (``incumbent``, a weighted sample of its positions), a candidate is
-kept only if it explains the ranges being judged (the runner's: those of the updates that
-the filter's lost test looked at, so none from before a kidnap) clearly better than the set
-does: its score (the same robust sum) above the sample's median score by ``margin`` (by
-default one range's worth, log(1 / floor): a candidate must explain at least one more of
-them than the set). While
-the set tracks, a burst of outliers leaves it explaining every good range and no candidate
-explains more (the outliers' annuli do not meet at one point with the good ones'), so nothing
-is drawn; after a kidnap the set explains none of them and the candidates near the truth all.
-With no candidate left the draw is empty.
+kept only if it explains the ranges being judged (the runner's: every range of the updates
+that the filter's lost test looked at, not only the latest per beacon) clearly better than
+the set does: its score (the same robust sum) above the sample's median score by ``margin``
+(by default one range's worth, log(1 / floor): a candidate must explain at least one more
+fresh range than the set). While the set tracks, a burst of outliers leaves it explaining
+every good range, and a place where the outliers' annuli happen to meet (with one good
+range's, say) must explain more of the judged ranges than the good ones the set explains:
+the burst has to outnumber the good ranges of the same updates. Judged on the latest range
+per beacon, a beacon's good range followed by its outlier counted as the outlier alone, and
+3 outliers crossing near one good range 1.8 m off outvoted the set (bench/results/
+localize.md, world seed 104). After a kidnap the set explains none of the new ranges and the
+candidates near the truth all of them. With no candidate left the draw is empty.
 """
 
 from __future__ import annotations
@@ -63,9 +67,11 @@ def consistency_scores(
     floor: float = 1e-3,
 ) -> FloatArray:
     """How well each of ``points`` (``(m, 2)``) explains all ``recent`` ranges: the sum over
-    them of log(exp(-z^2 / 2) + floor), z the range's residual in its sigma widened by the
-    motion possible since it was taken. 0 per range explained, about log(floor) per range
-    not."""
+    them of log(exp(-z^2 / 2) sigma / sigma_w + floor), z the range's residual in sigma_w,
+    its sigma widened by the motion possible since it was taken (the robust likelihood
+    relative to the peak of the range's own Gaussian). 0 per fresh range explained,
+    log(sigma / sigma_w) per older one (it says less: its annulus is wider, and a random
+    outlier falls in it more often), about log(floor) per range not explained."""
     log_weight = np.zeros(len(points))
     for r in recent:
         height = 0.0 if height_m is None else float(height_m[r.index])
@@ -73,7 +79,9 @@ def consistency_scores(
         dx = points[:, 0] - beacons.x_m[r.index]
         dy = points[:, 1] - beacons.y_m[r.index]
         z = (r.range_m - np.sqrt(dx * dx + dy * dy + height * height)) / sigma
-        log_weight += np.log(np.exp(-0.5 * z * z) + floor)
+        # The Gaussian's density relative to its peak at the range's own sigma: a range
+        # widened by its age says less about where the robot is now, and counts for less.
+        log_weight += np.log(np.exp(-0.5 * z * z) * (r.sigma_m / sigma) + floor)
     return log_weight
 
 

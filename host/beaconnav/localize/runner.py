@@ -24,9 +24,11 @@ Bad input never stops the run; it is counted in :class:`RunStats`:
   are dropped; odometry is still applied, the robot did move;
 * NaN / infinite values and negative ranges (``non_finite``, ``invalid_ranges``);
 * ranges beyond the noise model's ``z_max_m`` (``ranges_out_of_range``): not weighed;
-* ranges the belief explains no better than the uniform outlier component
-  (``ranges_rejected``): weighed (the robust mixture keeps them harmless) but not counted
-  as used;
+* ranges that the robust mixture's tail (the uniform outlier floor and the echo tail)
+  explains more than the sensor's core does (``ranges_rejected``): each range on its own,
+  the core's share of its likelihood averaged under the update's posterior weights below
+  1/2 (:attr:`~beaconnav.localize.filter.ParticleFilter.last_ranges_rejected`); weighed
+  (the mixture keeps them harmless) but not counted as used; every other range is used;
 * timeouts that carry no visibility information (radio trigger failed, burst too near,
   jitter gate: ``timeouts_without_evidence``);
 * timeouts of a beacon that looks dead (``dead_beacon_timeouts_ignored``): after
@@ -41,8 +43,9 @@ lateration solutions (both of them when the geometry allows a mirror image).
 
 Injection (augmented MCL, in the filter) draws from the annuli of the ranges heard within
 ``recent_window_s`` (:mod:`beaconnav.localize.injection`), never uniformly while ranges come in,
-and only where a candidate explains the ranges of the updates the lost test judged clearly
-better than the current set does: an outlier burst while tracking injects nothing.
+and only where a candidate explains every range of the updates the lost test judged clearly
+better than the current set does: an outlier burst while tracking injects nothing unless its
+outliers outnumber the good ranges of the same updates.
 """
 
 from __future__ import annotations
@@ -120,8 +123,9 @@ class RunStats:
         parts = [
             f"{self.updates} updates",
             f"{self.ranges_used} ranges used",
-            f"{self.ranges_rejected} rejected as outliers",
-            f"{self.ranges_out_of_range} out of range",
+            f"{self.ranges_rejected} rejected (weighed, but the outlier / echo tail explains "
+            "them more than the sensor's core)",
+            f"{self.ranges_out_of_range} out of range (beyond z_max, not weighed)",
             f"{self.timeouts_used} timeouts",
             f"{self.odometry_used} odometry",
         ]
@@ -363,8 +367,10 @@ class Localizer:
         self._misses_while_visible: Counter[int] = Counter()
         #: Latest range per beacon index (for lateration and the injection annuli).
         self._recent: dict[int, RecentRange] = {}
-        #: Times of the latest updates with ranges, as many as the filter's lost test sees.
-        self._range_update_times: deque[float] = deque(maxlen=self.config.inject_window_updates)
+        #: Every range of the latest updates with ranges, as many updates as the filter's
+        #: lost test sees (what injection's candidates are judged on), and the open update's.
+        self._judged: deque[list[RecentRange]] = deque(maxlen=self.config.inject_window_updates)
+        self._batch_ranges: list[RecentRange] = []
         self._z_max_m = self.config.ranges.z_max_m
         self._calibration = deployment.calibration
         #: Time of the last estimate handed out (rate_hz coasting starts after it).
@@ -459,7 +465,9 @@ class Localizer:
                 if event.sigma_m is not None
                 else self.config.ranges.sigma_at(event.range_m)
             )
-            self._recent[index] = RecentRange(index, event.range_m, sigma_m, event.t_s)
+            heard = RecentRange(index, event.range_m, sigma_m, event.t_s)
+            self._recent[index] = heard
+            self._batch_ranges.append(heard)
         else:
             self._items.append(("timeout", index, None))
         self._batch_beacons.add(index)
@@ -494,7 +502,8 @@ class Localizer:
                 items.append(item)
         self._items = []
         self._batch_beacons = set()
-        range_count = sum(1 for item in items if item[0] == "range")
+        batch_ranges, self._batch_ranges = self._batch_ranges, []
+        range_count = len(batch_ranges)
         solutions: list[LaterationResult] | None = None
         if self._awaiting_lateration and range_count:
             window = self._recent_ranges(self.options.lateration_window_s)
@@ -504,6 +513,7 @@ class Localizer:
                 self.filter.init_poses(self._around(solutions, self.filter.n))
                 self.stats.initialisations["lateration"] += 1
                 self._awaiting_lateration = False
+                self._judged.clear()  # the filter's lost test starts afresh too
                 # The particles now sit where the ranges were taken: skip this batch's motion.
                 items = [item for item in items if item[0] != "odometry"]
         pf = self.filter
@@ -522,16 +532,14 @@ class Localizer:
             else:
                 self._timeout(first)
         if range_count:
-            self._range_update_times.append(self._batch_t_s)
+            self._judged.append(batch_ranges)
         proposal = self._proposal() if range_count else None
         before = pf.resample_count
         estimate = pf.finish_update(self._batch_t_s, proposal)
-        if range_count:
-            evidence = pf.last_range_evidence
-            if evidence is not None and evidence < pf.outlier_log_density:
-                self.stats.ranges_rejected += range_count
-            else:
-                self.stats.ranges_used += range_count
+        # Each range on its own: one outlier among good ranges of the same update is
+        # rejected, the good ones used (ParticleFilter.last_ranges_rejected).
+        self.stats.ranges_rejected += pf.last_ranges_rejected
+        self.stats.ranges_used += range_count - pf.last_ranges_rejected
         self.last_output_s = max(self.last_output_s, estimate.t_s)
         self.stats.updates += 1
         self.stats.resamples += pf.resample_count - before
@@ -631,9 +639,10 @@ class Localizer:
     def _proposal(self) -> InjectionProposal:
         recent = self._recent_ranges(self.options.recent_window_s)
         now_s = self._batch_t_s
-        # The ranges the lost test judged: candidates must explain them better than the set.
-        since_s = self._range_update_times[0] if self._range_update_times else now_s
-        judged = [r for r in recent if r.t_s >= since_s]
+        # The ranges the lost test judged, every one of them (not the latest per beacon):
+        # candidates must explain more of them than the set does, so a burst of outliers
+        # can outvote the set only by outnumbering the good ranges of the same updates.
+        judged = [r for batch in self._judged for r in batch]
 
         def propose(count: int, rng: np.random.Generator) -> FloatArray:
             # Where the set is now (a weighted sample): candidates must explain the recent

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from beaconnav._types import BoolArray, Float32Array, FloatArray
+from beaconnav._types import BoolArray, Float32Array, FloatArray, IndexArray
 from beaconnav.protocol.constants import RANGE_CAPTURE_MAX_MM
 
 _SQRT_2PI = math.sqrt(2.0 * math.pi)
@@ -82,7 +82,7 @@ class RangeNoise:
 
     def outlier_density(self) -> float:
         """Density of the uniform outlier component: a range explained no better than this
-        carries no information (the runner counts it as rejected)."""
+        carries no information."""
         return self.w_rand / self.z_max_m
 
 
@@ -137,11 +137,14 @@ class RangeLikelihoodTable:
     def __init__(self, noise: RangeNoise, steps_per_sigma: int = 32) -> None:
         self.noise = noise
         self.steps_per_sigma = steps_per_sigma
-        self._cache: dict[tuple[int, int], tuple[FloatArray, float, float]] = {}
+        self._cache: dict[tuple[int, int], tuple[FloatArray, float, float, Float32Array]] = {}
 
-    def _table(self, sigma_m: float, tail_sigmas: float) -> tuple[FloatArray, float, float]:
+    def _table(
+        self, sigma_m: float, tail_sigmas: float
+    ) -> tuple[FloatArray, float, float, Float32Array]:
         """The table for sigma_m (quantised to 1 %) and a tail of tail_sigmas of it (to 0.1 %
-        of a sigma)."""
+        of a sigma): log density, its lowest residual, 1 / step, and the core's share of the
+        density (w_hit N / the mixture) at each residual."""
         key = (round(math.log(sigma_m) / math.log(1.01)), round(1000.0 * tail_sigmas))
         cached = self._cache.get(key)
         if cached is not None:
@@ -154,7 +157,8 @@ class RangeLikelihoodTable:
         residuals = low + step * np.arange(math.ceil((high - low) / step) + 1)
         noise = self.noise
         z = residuals / sigma
-        density = (noise.w_hit / _SQRT_2PI) * np.exp(-0.5 * z * z) / sigma
+        core = (noise.w_hit / _SQRT_2PI) * np.exp(-0.5 * z * z) / sigma
+        density = core.copy()
         if noise.w_nlos > 0.0:
             tail = np.exp(-np.maximum(residuals, 0.0) / tail_scale)
             density += (noise.w_nlos / tail_scale) * tail * (residuals >= 0.0)
@@ -162,7 +166,7 @@ class RangeLikelihoodTable:
         table = np.log(density)
         if len(self._cache) > 256:
             self._cache.clear()
-        entry = (table, low, 1.0 / step)
+        entry = (table, low, 1.0 / step, (core / density).astype(np.float32))
         self._cache[key] = entry
         return entry
 
@@ -179,9 +183,21 @@ class RangeLikelihoodTable:
         ``excess_scale``: a further range scale error (a fraction) in quadrature with sigma,
         the echo tail's scale left as it was (the filter's adapted one).
         """
+        return self.lookup(measured_m, predicted_m, sigma_m, excess_scale)[0]
+
+    def lookup(
+        self,
+        measured_m: float,
+        predicted_m: FloatArray | Float32Array,
+        sigma_m: float | None = None,
+        excess_scale: float = 0.0,
+    ) -> tuple[FloatArray, CoreShare | None]:
+        """:meth:`log_likelihood`, and where each particle's residual fell in the table (to
+        weigh the core's share of the range later, :class:`CoreShare`; None for a range
+        outside 0..z_max_m, which no particle's core explains)."""
         noise = self.noise
         if not 0.0 <= measured_m <= noise.z_max_m:
-            return np.full(len(predicted_m), math.log(1e-12))
+            return np.full(len(predicted_m), math.log(1e-12)), None
         if sigma_m is None:
             sigma = noise.sigma_at(measured_m)
             hit_sigma = noise.hit_sigma_at(measured_m)
@@ -189,11 +205,30 @@ class RangeLikelihoodTable:
             sigma = hit_sigma = max(sigma_m, 1e-6)
         if excess_scale > 0.0:
             sigma = math.hypot(sigma, excess_scale * measured_m)
-        table, low, inv_step = self._table(sigma, noise.tail_scale_sigmas * hit_sigma / sigma)
+        table, low, inv_step, core = self._table(sigma, noise.tail_scale_sigmas * hit_sigma / sigma)
         # index = (z - r - low) / step + 0.5, truncated, clamped to the table's ends by take
         # (numpy 2: clipping in take is cheaper than clamping the floats first; truncation
         # toward zero of an index in (-1, 0) gives 0 either way, as does the clip below it).
         predicted_m *= predicted_m.dtype.type(-inv_step)
         predicted_m += predicted_m.dtype.type((measured_m - low) * inv_step + 0.5)
-        looked_up: FloatArray = table.take(predicted_m.astype(np.intp), mode="clip")
-        return looked_up
+        rows = predicted_m.astype(np.intp)
+        looked_up: FloatArray = table.take(rows, mode="clip")
+        return looked_up, CoreShare(rows, core)
+
+
+class CoreShare:
+    """One range's residual per particle, as rows of its likelihood table: the share of the
+    range's likelihood that the sensor's core (the Gaussian hit) explains at each particle,
+    w_hit N / the mixture, is looked up only when asked (:meth:`mean`, once per range at the
+    end of an update, against the posterior weights), not on the hot path."""
+
+    __slots__ = ("rows", "table")
+
+    def __init__(self, rows: IndexArray, table: Float32Array) -> None:
+        self.rows = rows
+        self.table = table
+
+    def mean(self, weights: Float32Array) -> float:
+        """The core's share of the range averaged over the particles with ``weights``
+        (normalised): below 1/2, the tail (echo, outlier) explains it more than the core."""
+        return float(np.einsum("i,i", weights, self.table.take(self.rows, mode="clip")))

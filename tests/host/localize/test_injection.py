@@ -5,10 +5,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from localize_helpers import ring_deployment_8
 
 from beaconnav.localize.coverage import BeaconTable
-from beaconnav.localize.injection import RecentRange, annulus_poses
+from beaconnav.localize.injection import RecentRange, annulus_poses, consistency_scores
 from beaconnav.localize.maps import BoxMap, FreeSpaceSampler
 
 TRUTH = (1.4, 2.3)
@@ -64,15 +65,36 @@ def test_that_a_set_far_from_the_ranges_gets_particles_where_they_agree() -> Non
 
 def test_that_only_the_judged_ranges_decide_whether_to_draw() -> None:
     # The first 4 ranges were taken before a kidnap, where the set still is (odometry
-    # carried it on from there), the last 4 after it: judged on all 8, the set explains as
-    # many as a candidate at the truth and nothing is drawn; judged on the 4 since (as the
-    # runner does: the updates the lost test saw), the candidates at the truth win.
+    # carried it on from there), the last 4 after it; all 8 draw annuli. Judged on the first
+    # 4, which the set explains, nothing is drawn; judged on the 4 since (as the runner
+    # does after a kidnap: the updates the lost test saw), the candidates at the truth win.
     before = (TRUTH[0] + 2.0, TRUTH[1])
     ranges = _ranges({}, where={index: before for index in range(4)})
     held = _set_at(*before, seed=6)
     rng = np.random.default_rng(7)
-    assert annulus_poses(ranges, NOW_S, BEACONS, FREE, 500, rng, incumbent=held).shape == (0, 3)
+    kept = annulus_poses(ranges, NOW_S, BEACONS, FREE, 500, rng, incumbent=held, judged=ranges[:4])
+    assert kept.shape == (0, 3)
     poses = annulus_poses(ranges, NOW_S, BEACONS, FREE, 500, rng, incumbent=held, judged=ranges[4:])
     assert len(poses) == 500
     off = np.hypot(poses[:, 0] - TRUTH[0], poses[:, 1] - TRUTH[1])
     assert np.median(off) < 0.1
+
+
+def test_that_a_range_widened_by_its_age_counts_for_less_than_a_fresh_one() -> None:
+    # Explained exactly, a fresh range scores 0 and one taken 0.3 s ago (sigma 1 cm widened
+    # by 0.5 m/s x 0.3 s to 15 cm) log(1 / 15): its annulus is 15x wider, so an outlier
+    # lands in it 15x as often. Unexplained, both score about log(floor).
+    fresh = RecentRange(0, 2.0, 0.01, NOW_S)
+    old = RecentRange(1, 2.0, 0.01, NOW_S - 0.3)
+    scores = []
+    for heard in (fresh, old):
+        # A point on the range's circle (its beacon 2 m away, straight up).
+        on_circle = np.array([[BEACONS.x_m[heard.index], BEACONS.y_m[heard.index] + 2.0]])
+        scores.append(float(consistency_scores(on_circle, [heard], NOW_S, BEACONS)[0]))
+    widened = math.hypot(0.01, 0.5 * 0.3)
+    assert scores[0] == pytest.approx(math.log(1.0 + 1e-3))
+    assert scores[1] == pytest.approx(math.log(0.01 / widened + 1e-3))
+    far = np.array([[BEACONS.x_m[0], BEACONS.y_m[0]]])  # the beacon: 2 m off its circle
+    assert float(consistency_scores(far, [fresh], NOW_S, BEACONS)[0]) == pytest.approx(
+        math.log(1e-3)
+    )

@@ -148,6 +148,47 @@ def test_that_an_outlier_burst_while_tracking_does_not_inject() -> None:
     assert _errors(run, estimates).max() < 0.02
 
 
+def test_that_outliers_fitting_one_wrong_place_do_not_outvote_the_good_ranges() -> None:
+    # A robot standing still, ranged by 4 of the 8 beacons in turn (each twice in the lost
+    # test's 8 updates). Then 3 ranges in a row are outliers that all fit one wrong place
+    # P, 2 m off, which also lies on the 4th beacon's circle (world seed 104 of
+    # bench/results/localize.md had this: 3 outliers crossing near a good range). The lost
+    # test fires and the averages ask for particles, but judged on every range of those 8
+    # updates the set explains 5 and P as many, not more: nothing is drawn. Judged on the
+    # latest range per beacon, P explained 4 to the set's 1: 1005 particles went there and
+    # the estimate jumped 345 mm.
+    deployment = ring_deployment_8()
+    where = {b.id: (b.x, b.y) for b in deployment.beacons}
+    truth = (1.6, 2.2)
+    pivot = where[7]
+    turn = math.radians(50.0)
+    dx, dy = truth[0] - pivot[0], truth[1] - pivot[1]
+    wrong = (
+        pivot[0] + math.cos(turn) * dx - math.sin(turn) * dy,
+        pivot[1] + math.sin(turn) * dx + math.cos(turn) * dy,
+    )
+    rng = np.random.default_rng(1)
+    events: list[Event] = []
+    for k in range(260):
+        t_s = 0.05 * (k + 1)
+        beacon = (1, 3, 5, 7)[k % 4]
+        at = wrong if 204 <= k < 207 else truth  # beacons 1, 3, 5 of the 52nd round
+        true_m = math.hypot(at[0] - where[beacon][0], at[1] - where[beacon][1])
+        events.append(OdometryEvent(t_s - 0.001, 0.0, 0.0, 0.0))
+        events.append(_range(t_s, beacon, true_m + 0.01 * float(rng.standard_normal())))
+    localizer = Localizer(deployment, None, CONFIG, seed=7, initial_pose=(*truth, 0.0))
+    errors, would_inject = [], 0
+    for event in events:
+        estimate = localizer.feed(event)
+        if estimate is not None:
+            errors.append(math.hypot(estimate.x_m - truth[0], estimate.y_m - truth[1]))
+            pf = localizer.filter
+            would_inject += pf.inject_fraction() >= pf.config.min_inject_fraction
+    assert would_inject >= 3  # the burst looks like a kidnap to the lost test and averages
+    assert localizer.stats.injected_particles == 0
+    assert max(errors[100:]) < 0.02
+
+
 def test_that_a_kidnapped_robot_is_found_again_within_10_updates() -> None:
     # Carried 2 m without odometry: after 10 updates (0.5 s of pings) the estimate is
     # within 5 cm of the truth and stays there, on the median of three filter seeds (one

@@ -79,4 +79,44 @@ def test_that_out_of_range_and_outlying_ranges_are_not_counted_as_used() -> None
     assert stats.ranges_out_of_range == 1
     assert stats.ranges_rejected == 1
     assert stats.ranges_used == 16
-    assert "1 rejected as outliers, 1 out of range" in stats.summary()
+    summary = stats.summary()
+    assert "16 ranges used, 1 rejected (weighed, but the outlier / echo tail" in summary
+    assert "1 out of range (beyond z_max, not weighed)" in summary
+
+
+def test_that_an_outlier_sharing_its_stamp_with_good_ranges_is_rejected_alone() -> None:
+    # A source that ranges several beacons at once: one update per stamp. Each range is
+    # judged on its own (the core's share of its likelihood under the posterior weights),
+    # so the 4 m outlier among three good ranges is rejected and the three are used. (Judged
+    # by the update's mean evidence, all four counted as used.)
+    events: list[Event] = []
+    for k in range(10):
+        events += [_range(0.1 * k, beacon, _centre_range(beacon)) for beacon in (1, 3, 5, 7)]
+    events += [_range(1.0, beacon, _centre_range(beacon)) for beacon in (2, 4, 6)]
+    events.append(_range(1.0, 8, _centre_range(8) + 4.0))
+    stats = RunStats()
+    list(run_localizer(events, ring_deployment_8(), config=CONFIG, stats=stats, initial_pose=START))
+    assert stats.updates == 11
+    assert stats.ranges_rejected == 1
+    assert stats.ranges_used == 43
+
+
+def test_that_an_echo_is_rejected_and_a_range_a_sigma_off_is_used() -> None:
+    # The echo tail explains a range 0.3 m long (30 sigmas) more than the core does; a range
+    # 1.5 sigmas off is the core's. Counted alike with and without self-calibration (the
+    # calibrated path has the core's share per particle directly, the plain one from its
+    # likelihood table).
+    for calibrate in (False, True):
+        events: list[Event] = [
+            _range(0.05 * k, 1 + k % 8, _centre_range(1 + k % 8)) for k in range(16)
+        ]
+        events.append(_range(0.85, 2, _centre_range(2) + 0.3))  # a wall echo
+        events.append(_range(0.90, 3, _centre_range(3) + 0.015))
+        stats = RunStats()
+        config = LocalizerConfig(n_particles=500, ranges=CONFIG.ranges, calibrate=calibrate)
+        list(
+            run_localizer(
+                events, ring_deployment_8(), config=config, stats=stats, initial_pose=START
+            )
+        )
+        assert (stats.ranges_rejected, stats.ranges_used) == (1, 17), calibrate
