@@ -123,8 +123,12 @@ class LocalizerConfig:
     #: narrower than the bound and wrong for seconds. Not while the belief is lost
     #: (:meth:`ParticleFilter.lost`): its covariance is then no kernel for the truth (a
     #: filter that lost track from its start, 1,000 particles, ended 1.8x farther off with
-    #: it). 0: plain resampling.
-    regularise_below_ess: float = 0.1
+    #: it). At 0.1 it missed the first update's collapse from the start's prior (ESS 13 %
+    #: of 1,000): a start 2.9 sigma off in heading kept no particle within 7 degrees of it
+    #: and drifted 0.25 m off for 25 s with every range in the uniform floor
+    #: (tests/host/localize/test_pcrb_bound.py's bench room, 10 s gap at 15-25 s, sim seed
+    #: 8: RMSE 118 -> 7.3 mm at 0.2). 0: plain resampling.
+    regularise_below_ess: float = 0.2
     odometry: OdometryNoise = field(default_factory=OdometryNoise)
     ranges: RangeNoise = field(default_factory=RangeNoise)
     #: Height of the robot's ultrasonic receiver; with the beacons' ``height_m`` it turns

@@ -1,7 +1,19 @@
 """The PCRB that score reports is a bound: it uses the model a run was made with (the noise,
 the pings that were heard, the prior the start was drawn from), and a filter whose model
-matches the data does not beat it (RMSE / PCRB >= 0.9 pooled over seeded runs) on the
-benchmark worlds and the demo's.
+matches the data does not beat it on the benchmark worlds and the demo's: its RMSE / PCRB
+pooled over a world's seeded runs is >= 0.9, or, where 0.9 is no statement over those runs,
+at least what an estimator that attains the bound reaches in 99 % of its draws.
+
+The floor: an efficient estimator's pooled RMSE / PCRB is itself random (one draw of the
+noise per run). run_bound draws such estimators (the bound's Kalman filter along the truth,
+Gaussian noise of the same information, EFFICIENT_DRAWS of them), and the test takes their
+errors at the filter's own estimate times over the same runs: the floor is the 1 % quantile
+of their pooled ratio, or 0.9 where that quantile is higher. Where the errors are many and
+alike (the ring, the bench room clean and with outliers, the demo route) the floor is 0.9 or
+within a few hundredths of it; where a few large correlated errors dominate (a 10 s gap's
+end, make demo's unheard stretches) 0.9 is below the 1 % quantile unless there are very
+many runs (the gap: ~70), and the world gets runs enough that its floor is at least 0.8.
+The floor is computed, never chosen: a world with too few runs for it fails.
 
 What made ``make demo`` beat the bound 3x: the demo starts the robot docked, exactly where
 ``--initial-pose`` says, but the bound assumed the start was drawn from the localiser's
@@ -64,6 +76,16 @@ DEMO_BEACONS = [
 ]
 
 
+#: Runs of an estimator that attains the bound drawn per world (score's efficient draws).
+EFFICIENT_DRAWS = 1000
+#: The floor is the pooled RMSE / PCRB that an efficient estimator falls below in this share
+#: of its draws over the world's runs (or 0.9, whichever is lower).
+FLOOR_QUANTILE = 0.01
+#: A floor this low says too little: the world needs more runs.
+LEAST_FLOOR = 0.8
+#: Runs of the gap world.
+GAP_RUNS = 24
+
 DEMO_WORLD = "make demo: office walls, triangles, docked start, outliers + NLOS + beacon 3 dead"
 
 
@@ -80,13 +102,10 @@ class BoundWorld:
     start_from_prior: bool = True
     seeds: tuple[int, ...] = (0, 1, 2, 3)
     #: Ranges removed from the events between these times (the bench's gap worlds).
-    gap_s: tuple[float, float] | None = None
+    gaps_s: tuple[tuple[float, float], ...] = ()
     particles: int = 1000
     #: The floor plan the world's walls come from and the filter weighs (walls, sight lines).
     floor_plan: Path | None = None
-    #: The pooled RMSE / PCRB the filter must reach: 0.9, or less where an estimator that
-    #: attains the bound falls below 0.9 often over these runs (see the world).
-    min_ratio: float = 0.9
 
 
 def _gaussian_filter(sigma_m: float, odometry: OdometryNoise) -> LocalizerConfig:
@@ -158,20 +177,18 @@ def _worlds() -> dict[str, BoundWorld]:
             _robust_filter(),
             seeds=(0, 1, 2),
         ),
-        "bench room, 10 s gap in the ranges": BoundWorld(
+        "bench room, two 10 s gaps in the ranges": BoundWorld(
             _bench_room(),
             room_route,
             SimConfig(ranges=SimRangeNoise(0.01)),
             _gaussian_filter(0.01, OdometryNoise()),
-            # A gap is one draw of 10 s of dead reckoning per run: more runs for the spread.
-            seeds=tuple(range(8)),
-            gap_s=(15.0, 25.0),
-            # Pooled over these 8 runs an estimator that attains the bound (run_bound's
-            # draws, 400) has RMSE / PCRB 0.97 median, below 0.9 in 36 % of the draws, 5 %
-            # quantile 0.66: each gap's end is one draw of 10 s of dead reckoning. The
-            # filter's 0.911 (plain resampling) was seed 6's bad run (1.51; the others
-            # 0.60-0.97); with regularised resampling it is 0.891.
-            min_ratio=0.65,
+            # The pooled squared error is dominated by each gap's end, one draw of 10 s of dead
+            # reckoning: with one gap per run an efficient estimator's pooled ratio over 8 runs
+            # has its 1 % quantile at 0.71 (below 0.9 in 31 % of the draws), over 32 at 0.82
+            # (0.9 would take ~70 runs). Two gaps per run give as many draws at half the cost:
+            # over these 24 runs 0.84 (below 0.9 in 11 %).
+            seeds=tuple(range(GAP_RUNS)),
+            gaps_s=((15.0, 25.0), (40.0, 50.0)),
         ),
         "demo route and beacons, docked start, outliers + NLOS + beacon 3 dead": BoundWorld(
             _demo_deployment(),
@@ -198,16 +215,22 @@ def _worlds() -> dict[str, BoundWorld]:
     }
 
 
-def _truth(run: WorldRun, tmp_path: Path, name: str, gap_s: tuple[float, float] | None) -> Truth:
+def _in_gap(t_s: float, gaps_s: tuple[tuple[float, float], ...]) -> bool:
+    return any(start < t_s < end for start, end in gaps_s)
+
+
+def _truth(
+    run: WorldRun, tmp_path: Path, name: str, gaps_s: tuple[tuple[float, float], ...] = ()
+) -> Truth:
     lines = run.truth_lines()
-    if gap_s is not None:
+    if gaps_s:
         # The ranges the bench removes were not heard: say so in the truth's ping lines.
         import json
 
         edited = [lines[0]]
         for line in lines[1:]:
             row = json.loads(line)
-            if "ping" in row and gap_s[0] < row["t"] < gap_s[1] and row["reported"] == "RANGE":
+            if "ping" in row and _in_gap(row["t"], gaps_s) and row["reported"] == "RANGE":
                 row["reported"] = "NO_BURST"
             edited.append(json.dumps(row))
         lines = edited
@@ -216,22 +239,52 @@ def _truth(run: WorldRun, tmp_path: Path, name: str, gap_s: tuple[float, float] 
     return parse_truth(read_json_lines(path, "truth", ("t", "x", "y", "theta_deg")))
 
 
+@dataclass(frozen=True)
+class Pooled:
+    """A world's runs pooled: the filter's RMSE / PCRB, and that of an efficient estimator."""
+
+    #: The filter's pooled RMSE / PCRB (the bound with the start's right prior).
+    ratio: float
+    #: The same against the bound of another model (:func:`_pooled`; else ``ratio``).
+    other_prior: float
+    #: ``(EFFICIENT_DRAWS,)`` pooled RMSE / PCRB of estimators that attain the bound, over
+    #: the same runs at the same estimate times (each draw one independent set of runs).
+    efficient: np.ndarray
+    #: The bound's squared position error summed over the estimates (the pooling's weight).
+    squared_bound_m2: float
+
+    def efficient_quantile(self, q: float) -> float:
+        return float(np.quantile(self.efficient, q))
+
+
 def _pooled(
-    case: BoundWorld, tmp_path: Path, prior_sigma: tuple[float, float, float] | None = None
-) -> tuple[float, float]:
-    """(pooled RMSE / PCRB with the bound's right prior, the same with ``prior_sigma``)."""
+    case: BoundWorld,
+    tmp_path: Path,
+    prior_sigma: tuple[float, float, float] | None = None,
+    sigma0_m: float | None = None,
+) -> Pooled:
+    """The filter's runs pooled (:class:`Pooled`); ``other_prior`` against the bound with
+    ``prior_sigma`` and/or the range noise ``sigma0_m`` in place of the recorded one."""
     squared_error = 0.0
     squared_bound = 0.0
     squared_other = 0.0
+    squared_efficient = np.zeros(EFFICIENT_DRAWS)
     right_prior = PRIOR_SIGMA if case.start_from_prior else (0.0, 0.0, 0.0)
     for seed in case.seeds:
         run = simulate(case.deployment, case.world, replace(case.config, seed=seed))
-        truth = _truth(run, tmp_path, f"t{seed}.jsonl", case.gap_s)
-        right = run_bound(truth, case.deployment, prior_sigma=right_prior)
+        truth = _truth(run, tmp_path, f"t{seed}.jsonl", case.gaps_s)
+        right = run_bound(
+            truth, case.deployment, prior_sigma=right_prior, draws=EFFICIENT_DRAWS, seed=seed
+        )
         times, bound = right.times_s, right.bound_m
         other = bound
-        if prior_sigma is not None:
-            other = run_bound(truth, case.deployment, prior_sigma=prior_sigma).bound_m
+        if prior_sigma is not None or sigma0_m is not None:
+            other = run_bound(
+                truth,
+                case.deployment,
+                prior_sigma=right_prior if prior_sigma is None else prior_sigma,
+                sigma0_m=sigma0_m,
+            ).bound_m
         start = run.poses_at([0.0])[0]
         if case.start_from_prior:
             # The start the localiser is told is the truth plus a draw from its prior.
@@ -252,34 +305,43 @@ def _pooled(
             initial_pose=(start[0], start[1], start[2]),
             initial_covariance=PRIOR,
         )
+        estimate_t_s = []
         for event in run.events():
-            if (
-                case.gap_s is not None
-                and isinstance(event, RangeEvent)
-                and case.gap_s[0] < event.t_s < case.gap_s[1]
-            ):
+            if isinstance(event, RangeEvent) and _in_gap(event.t_s, case.gaps_s):
                 continue
             estimate = localizer.feed(event)
             if estimate is None:
                 continue
+            estimate_t_s.append(estimate.t_s)
             true = run.poses_at([estimate.t_s])[0]
             squared_error += (estimate.x_m - true[0]) ** 2 + (estimate.y_m - true[1]) ** 2
             squared_bound += float(np.interp(estimate.t_s, times, bound)) ** 2
             squared_other += float(np.interp(estimate.t_s, times, other)) ** 2
-    return (
+        # Each estimate's time takes the efficient errors of the latest ping before it (as
+        # score does).
+        at = np.clip(np.searchsorted(times, estimate_t_s, side="right") - 1, 0, None)
+        squared_efficient += right.efficient_squared_m2[:, at].sum(axis=1)
+    return Pooled(
         math.sqrt(squared_error / squared_bound),
         math.sqrt(squared_error / squared_other),
+        np.sqrt(squared_efficient / squared_bound),
+        squared_bound,
     )
 
 
 @pytest.mark.parametrize("name", list(_worlds()))
 def test_that_a_matched_filter_does_not_beat_the_bound(name: str, tmp_path: Path) -> None:
     case = _worlds()[name]
-    ratio, with_prior_assumed = _pooled(
-        case, tmp_path, None if case.start_from_prior else PRIOR_SIGMA
+    pooled = _pooled(case, tmp_path, None if case.start_from_prior else PRIOR_SIGMA)
+    ratio, with_prior_assumed = pooled.ratio, pooled.other_prior
+    floor = min(0.9, pooled.efficient_quantile(FLOOR_QUANTILE))
+    print(
+        f"{name}: pooled RMSE / PCRB {ratio:.3f} (other prior {with_prior_assumed:.3f}); "
+        f"floor {floor:.3f}, efficient median {pooled.efficient_quantile(0.5):.3f}, "
+        f"P(efficient < 0.9) {float(np.mean(pooled.efficient < 0.9)):.3f}"
     )
-    print(f"{name}: pooled RMSE / PCRB {ratio:.3f} (other prior {with_prior_assumed:.3f})")
-    assert ratio >= case.min_ratio, f"{name}: RMSE / PCRB = {ratio:.3f}"
+    assert floor >= LEAST_FLOOR, f"{name}: floor {floor:.3f} over {len(case.seeds)} runs"
+    assert ratio >= floor, f"{name}: RMSE / PCRB = {ratio:.3f} < {floor:.3f}"
     if not case.start_from_prior:
         # The demo's mismatch: a bound that assumes the start was drawn from the 5 cm /
         # 5 degree prior, for a robot that started docked, is much too large (measured: the
@@ -287,12 +349,24 @@ def test_that_a_matched_filter_does_not_beat_the_bound(name: str, tmp_path: Path
         assert with_prior_assumed < 0.75 * ratio
 
 
+def test_that_the_floor_catches_a_bound_of_noisier_ranges_than_the_data(tmp_path: Path) -> None:
+    """The test above can fail: the clean room's runs against a bound that takes the ranges
+    for 1.5 cm (the data's are 1 cm: a noise model the data do not match) beat it by more
+    than an efficient estimator would (measured: 1.13 against the right bound, 0.79 against
+    this one; floor 0.9)."""
+    case = _worlds()["bench room, clean 1 cm"]
+    pooled = _pooled(case, tmp_path, sigma0_m=0.015)
+    floor = min(0.9, pooled.efficient_quantile(FLOOR_QUANTILE))
+    assert pooled.ratio >= floor
+    assert pooled.other_prior < floor, f"{pooled.other_prior:.3f} >= {floor:.3f}"
+
+
 def test_that_the_bound_counts_only_the_beacons_pinged_and_the_recorded_noise(
     tmp_path: Path,
 ) -> None:
     deployment = ring_deployment_8()
     run = world_run(deployment, ROUTE, seed=1, odometry=ODOMETRY, ranges=SimRangeNoise(SIGMA_M))
-    truth = _truth(run, tmp_path, "truth.jsonl", None)
+    truth = _truth(run, tmp_path, "truth.jsonl")
     recorded = run_bound(truth, deployment).bound_m
     half_sigma = run_bound(truth, deployment, sigma0_m=SIGMA_M / 2).bound_m
     assert float(np.mean(half_sigma)) < 0.8 * float(np.mean(recorded))
@@ -377,7 +451,7 @@ def test_that_the_ring_bound_is_tight_once_the_filter_has_particles_enough(
     narrow posterior), not slack in the bound: 5000 particles bring it to 1.10 (20000: 1.10)."""
     case = _worlds()["ring, 2 cm Gaussian"]
     case = replace(case, filter=replace(case.filter, n_particles=5000))
-    ratio, _other = _pooled(case, tmp_path)
+    ratio = _pooled(case, tmp_path).ratio
     assert 0.9 <= ratio <= 1.25, f"RMSE / PCRB = {ratio:.3f}"
 
 
@@ -389,7 +463,7 @@ def test_that_the_efficient_draws_have_the_bounds_spread(tmp_path: Path) -> None
 
     case = _worlds()[DEMO_WORLD]
     run = simulate(case.deployment, case.world, replace(case.config, seed=1))
-    truth = _truth(run, tmp_path, "truth.jsonl", None)
+    truth = _truth(run, tmp_path, "truth.jsonl")
     bound = run_bound(truth, case.deployment, prior_sigma=(0.0, 0.0, 0.0), draws=2000, seed=5)
     mean_square = bound.efficient_squared_m2.mean(axis=0)
     expected = bound.bound_m**2
@@ -427,7 +501,7 @@ def test_that_score_says_how_far_the_walls_are_in_bound_sigmas(tmp_path: Path) -
 
     case = _worlds()[DEMO_WORLD]
     run = simulate(case.deployment, case.world, replace(case.config, seed=1))
-    truth = _truth(run, tmp_path, "truth.jsonl", None)
+    truth = _truth(run, tmp_path, "truth.jsonl")
     area = FloorPlanMap(load_map(DEMO_MAP))
     bound = run_bound(truth, case.deployment, area, prior_sigma=(0.0, 0.0, 0.0))
     assert bound.wall_sigmas is not None and bound.wall_sigmas[0] > 3.0

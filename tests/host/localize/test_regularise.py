@@ -56,7 +56,7 @@ def test_a_collapsed_set_gets_distinct_poses_with_its_mean_and_covariance(seed: 
     _collapse(pf, 60)
     mean, covariance = _weighted(pf)
     estimate = pf.finish_update(1.0)
-    assert estimate.ess < 0.1 * 4000
+    assert estimate.ess < 0.2 * 4000
     assert pf.resample_count == 1
     # Every copy has a pose of its own (plain resampling leaves 60 distinct ones).
     assert len(np.unique(pf.state[2])) == pf.n
@@ -70,8 +70,8 @@ def test_a_collapsed_set_gets_distinct_poses_with_its_mean_and_covariance(seed: 
 
 def test_without_a_collapse_or_with_it_off_resampling_keeps_exact_copies() -> None:
     mild = _filter(4)
-    mild.log_w = mild.rng.normal(0.0, 1.5, mild.n)  # ESS ~ 10-20 % of the set: resampled
-    assert 0.1 * 4000 <= mild.finish_update(1.0).ess < 0.5 * 4000
+    mild.log_w = mild.rng.normal(0.0, 1.0, mild.n)  # ESS ~ 20-50 % of the set: resampled
+    assert 0.2 * 4000 <= mild.finish_update(1.0).ess < 0.5 * 4000
     assert mild.resample_count == 1
     assert len(np.unique(mild.state[2])) < 0.8 * mild.n
     off = _filter(5, regularise_below_ess=0.0)
