@@ -15,6 +15,11 @@ end, make demo's unheard stretches) 0.9 is below the 1 % quantile unless there a
 many runs (the gap: ~70), and the world gets runs enough that its floor is at least 0.8.
 The floor is computed, never chosen: a world with too few runs for it fails.
 
+What it can catch is a bound that is wrong for the data (any estimator's error is above a
+right one): a bound of 1.5 cm ranges for the clean room's 1 cm data is beaten (0.79 < 0.9,
+checked). A filter told a smaller sigma than the data's does not beat the right bound, it is
+worse (the clean room, told 5 mm: 1.37; 2.5 mm: 49).
+
 What made ``make demo`` beat the bound 3x: the demo starts the robot docked, exactly where
 ``--initial-pose`` says, but the bound assumed the start was drawn from the localiser's
 5 cm / 5 degree prior (that alone doubled it). What was left (0.66-0.74 on its three runs) was
@@ -106,6 +111,9 @@ class BoundWorld:
     particles: int = 1000
     #: The floor plan the world's walls come from and the filter weighs (walls, sight lines).
     floor_plan: Path | None = None
+    #: The test can fail: against a bound that takes the ranges' sigma for this (not the
+    #: data's), the pooled ratio must be below the floor.
+    mismatched_sigma0_m: float | None = None
 
 
 def _gaussian_filter(sigma_m: float, odometry: OdometryNoise) -> LocalizerConfig:
@@ -169,6 +177,8 @@ def _worlds() -> dict[str, BoundWorld]:
             SimConfig(ranges=SimRangeNoise(0.01)),
             _gaussian_filter(0.01, OdometryNoise()),
             seeds=(0, 1, 2),
+            # Measured: 1.03 against the right bound, 0.79 against this one (floor 0.9).
+            mismatched_sigma0_m=0.015,
         ),
         "bench room, 5 % outliers + 10 % NLOS (robust filter)": BoundWorld(
             _bench_room(),
@@ -246,7 +256,7 @@ class Pooled:
     #: The filter's pooled RMSE / PCRB (the bound with the start's right prior).
     ratio: float
     #: The same against the bound of another model (:func:`_pooled`; else ``ratio``).
-    other_prior: float
+    other_model: float
     #: ``(EFFICIENT_DRAWS,)`` pooled RMSE / PCRB of estimators that attain the bound, over
     #: the same runs at the same estimate times (each draw one independent set of runs).
     efficient: np.ndarray
@@ -263,7 +273,7 @@ def _pooled(
     prior_sigma: tuple[float, float, float] | None = None,
     sigma0_m: float | None = None,
 ) -> Pooled:
-    """The filter's runs pooled (:class:`Pooled`); ``other_prior`` against the bound with
+    """The filter's runs pooled (:class:`Pooled`); ``other_model`` against the bound with
     ``prior_sigma`` and/or the range noise ``sigma0_m`` in place of the recorded one."""
     squared_error = 0.0
     squared_bound = 0.0
@@ -332,33 +342,29 @@ def _pooled(
 @pytest.mark.parametrize("name", list(_worlds()))
 def test_that_a_matched_filter_does_not_beat_the_bound(name: str, tmp_path: Path) -> None:
     case = _worlds()[name]
-    pooled = _pooled(case, tmp_path, None if case.start_from_prior else PRIOR_SIGMA)
-    ratio, with_prior_assumed = pooled.ratio, pooled.other_prior
+    pooled = _pooled(
+        case,
+        tmp_path,
+        None if case.start_from_prior else PRIOR_SIGMA,
+        sigma0_m=case.mismatched_sigma0_m,
+    )
+    ratio, other = pooled.ratio, pooled.other_model
     floor = min(0.9, pooled.efficient_quantile(FLOOR_QUANTILE))
     print(
-        f"{name}: pooled RMSE / PCRB {ratio:.3f} (other prior {with_prior_assumed:.3f}); "
+        f"{name}: pooled RMSE / PCRB {ratio:.3f} (other model {other:.3f}); "
         f"floor {floor:.3f}, efficient median {pooled.efficient_quantile(0.5):.3f}, "
         f"P(efficient < 0.9) {float(np.mean(pooled.efficient < 0.9)):.3f}"
     )
     assert floor >= LEAST_FLOOR, f"{name}: floor {floor:.3f} over {len(case.seeds)} runs"
     assert ratio >= floor, f"{name}: RMSE / PCRB = {ratio:.3f} < {floor:.3f}"
+    if case.mismatched_sigma0_m is not None:
+        # A noise model the data do not match (1.5 cm for 1 cm ranges) is caught.
+        assert other < floor, f"{other:.3f} >= {floor:.3f}"
     if not case.start_from_prior:
         # The demo's mismatch: a bound that assumes the start was drawn from the 5 cm /
         # 5 degree prior, for a robot that started docked, is much too large (measured: the
-        # pooled ratio 1.98 drops to 0.96 here; in make demo it fell to 0.32-0.38).
-        assert with_prior_assumed < 0.75 * ratio
-
-
-def test_that_the_floor_catches_a_bound_of_noisier_ranges_than_the_data(tmp_path: Path) -> None:
-    """The test above can fail: the clean room's runs against a bound that takes the ranges
-    for 1.5 cm (the data's are 1 cm: a noise model the data do not match) beat it by more
-    than an efficient estimator would (measured: 1.13 against the right bound, 0.79 against
-    this one; floor 0.9)."""
-    case = _worlds()["bench room, clean 1 cm"]
-    pooled = _pooled(case, tmp_path, sigma0_m=0.015)
-    floor = min(0.9, pooled.efficient_quantile(FLOOR_QUANTILE))
-    assert pooled.ratio >= floor
-    assert pooled.other_prior < floor, f"{pooled.other_prior:.3f} >= {floor:.3f}"
+        # pooled ratio 1.67 drops to 0.81 here; in make demo 0.98 to 0.48).
+        assert other < 0.75 * ratio
 
 
 def test_that_the_bound_counts_only_the_beacons_pinged_and_the_recorded_noise(
