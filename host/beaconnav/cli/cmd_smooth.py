@@ -41,6 +41,10 @@ from beaconnav.deployment import Deployment, RangeCalibration, load_deployment, 
 from beaconnav.errors import BeaconnavError
 from beaconnav.fileio import check_run_files, write_files_atomic
 
+#: A survey without --initial-pose: the first pose's prior only keeps the graph regular.
+SURVEY_FREE_START_SIGMA_M = 100.0
+SURVEY_FREE_START_SIGMA_RAD = 10.0
+
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = subparsers.add_parser(
@@ -184,17 +188,23 @@ def run(args: argparse.Namespace) -> int:
     else:
         initial, (sigma_m, sigma_rad) = from_filter
         start = initial[0]
-        if args.method == "batch":
-            # The batch starts every pose at the filter's: the first one's prior may be as
-            # loose as the filter was there. (iSAM2 and the fixed lag build on the first pose
-            # alone; with a prior that loose GTSAM finds their first steps indeterminate.)
-            start_sigma = (max(sigma_m, start_sigma[0]), max(sigma_rad, start_sigma[1]))
+        # The first pose's prior may be as loose as the filter was there (its first estimate
+        # at a global start is the mean of a cloud over the map), for every method: iSAM2
+        # and the fixed lag held at that first guess with a given start's 5 cm were a metre
+        # off for seconds. (Starting iSAM2's new poses at the filter's was worse still: the
+        # filter is poor there too.)
+        start_sigma = (max(sigma_m, start_sigma[0]), max(sigma_rad, start_sigma[1]))
+        if args.survey:
+            # The filter's start came from the deployment's beacons, which the survey doubts:
+            # the frame is theirs (the consistent majority's), not pulled to that first guess.
+            start_sigma = (SURVEY_FREE_START_SIGMA_M, SURVEY_FREE_START_SIGMA_RAD)
     receiver = config.receiver_height_m
     heights = beacons.height_m - receiver if receiver is not None else None
     options = SmootherOptions(
         robust=args.robust,
         robust_k=args.robust_k,
         beacon_prior_sigma_m=args.beacon_sigma_m if args.survey else None,
+        survey_inlier_m=args.survey_threshold_m / 2.0,
         calibrate=args.calibrate,
         start_sigma_m=start_sigma[0],
         start_sigma_rad=start_sigma[1],

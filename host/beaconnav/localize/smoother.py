@@ -55,6 +55,11 @@ class SmootherOptions:
     start_sigma_rad: float = math.radians(5.0)
     #: None: beacons where the deployment says (1e-4 m); a number: range-only SLAM.
     beacon_prior_sigma_m: float | None = None
+    #: Range-only SLAM: after a first fit, beacons further than this from the deployment
+    #: (once the fit's beacons are aligned rigidly to the deployment's consistent majority)
+    #: lose their prior and the fit is repeated: the beacons that agree hold the frame, a
+    #: moved one cannot drag it. None: one fit.
+    survey_inlier_m: float | None = 0.15
     calibrate: bool = False
     scale_prior_sigma: float = 0.1
     offset_prior_sigma_m: float = 0.2
@@ -194,13 +199,20 @@ class _Graph:
         return gtsam.noiseModel.Robust.Create(kernel, base)
 
     def beacon_factors(
-        self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values, used: Iterable[int]
+        self,
+        graph: gtsam.NonlinearFactorGraph,
+        values: gtsam.Values,
+        used: Iterable[int],
+        moved: frozenset[int] = frozenset(),
     ) -> None:
+        """Beacon variables and their priors; ``moved`` beacons (a survey's outliers) get a
+        prior 100 times looser: it keeps them determined, not where the deployment says."""
         sigma = self.options.beacon_prior_sigma_m
         prior = gtsam.noiseModel.Isotropic.Sigma(2, 1e-4 if sigma is None else sigma)
+        loose = gtsam.noiseModel.Isotropic.Sigma(2, 100.0 * (1e-4 if sigma is None else sigma))
         for b in used:
             point = np.array([float(self.beacons.x_m[b]), float(self.beacons.y_m[b])])
-            graph.add(gtsam.PriorFactorPoint2(self.L(b), point, prior))
+            graph.add(gtsam.PriorFactorPoint2(self.L(b), point, loose if b in moved else prior))
             values.insert(self.L(b), point)
             if self.options.calibrate:
                 offset_prior = gtsam.noiseModel.Isotropic.Sigma(
@@ -292,6 +304,62 @@ class _Graph:
         return SmoothResult(times, poses, beacons_xy, scale, offsets)
 
 
+def rigid_fit(source: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Least-squares rotation R and translation t with ``R @ source_i + t ~ target_i``."""
+    a_mean, b_mean = source.mean(axis=0), target.mean(axis=0)
+    h = (source - a_mean).T @ (target - b_mean)
+    angle = math.atan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+    rotation = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+    return rotation, b_mean - rotation @ a_mean
+
+
+def consistent_beacons(
+    estimated: FloatArray, deployed: FloatArray, inlier_m: float
+) -> tuple[list[int], FloatArray, FloatArray]:
+    """The largest set of beacons (rows) whose estimated positions, moved rigidly, lie within
+    ``inlier_m`` of the deployed ones, and that motion (R, t): every pair's alignment is tried,
+    the one that brings the most beacons within reach wins (ties: the smaller squared
+    residual), refined on those."""
+    count = len(estimated)
+    if count < 3:
+        return (list(range(count)), *rigid_fit(estimated, deployed))
+    best: tuple[int, float, list[int]] = (0, math.inf, list(range(count)))
+    for i in range(count):
+        for j in range(i + 1, count):
+            if np.hypot(*(deployed[i] - deployed[j])) < 2.0 * inlier_m:
+                continue
+            rotation, shift = rigid_fit(estimated[[i, j]], deployed[[i, j]])
+            residual = np.hypot(*(estimated @ rotation.T + shift - deployed).T)
+            inliers = [b for b in range(count) if residual[b] <= inlier_m]
+            if len(inliers) >= 2:
+                rotation, shift = rigid_fit(estimated[inliers], deployed[inliers])
+                residual = np.hypot(*(estimated @ rotation.T + shift - deployed).T)
+                inliers = [b for b in range(count) if residual[b] <= inlier_m]
+            key = (len(inliers), float(np.sum(residual[inliers] ** 2)))
+            if key[0] > best[0] or (key[0] == best[0] and key[1] < best[1]):
+                best = (key[0], key[1], inliers)
+    return (best[2], *rigid_fit(estimated[best[2]], deployed[best[2]]))
+
+
+def _moved_rigidly(
+    values: gtsam.Values,
+    rotation: FloatArray,
+    shift: FloatArray,
+    poses: Iterable[int],
+    points: Iterable[int],
+) -> gtsam.Values:
+    """``values`` with the poses and points at those keys moved by (R, t); others as they are."""
+    angle = math.atan2(rotation[1, 0], rotation[0, 0])
+    moved = gtsam.Values(values)
+    for key in poses:
+        pose = values.atPose2(key)
+        x, y = rotation @ np.array([pose.x(), pose.y()]) + shift
+        moved.update(key, gtsam.Pose2(float(x), float(y), pose.theta() + angle))
+    for key in points:
+        moved.update(key, rotation @ values.atPoint2(key) + shift)
+    return moved
+
+
 def smooth_batch(
     nodes: Sequence[Node],
     beacons: BeaconTable,
@@ -299,24 +367,53 @@ def smooth_batch(
     options: SmootherOptions | None = None,
     height_m: FloatArray | None = None,
 ) -> SmoothResult:
-    """All nodes at once; ``initial`` is ``(K, 3)`` start values (its first row the prior)."""
+    """All nodes at once; ``initial`` is ``(K, 3)`` start values (its first row the prior).
+
+    A survey (``beacon_prior_sigma_m``) with ``survey_inlier_m`` is fitted twice when the
+    first fit's beacons do not all agree with the deployment: the ranges and the odometry do
+    not change under a rigid motion of the whole map, so the frame is held only by the
+    beacons' priors, and with all of them one moved beacon drags the others (and the path) a
+    share of its displacement. The second fit keeps the priors of the consistent majority
+    (:func:`consistent_beacons`) and starts from the first."""
     opts = options if options is not None else SmootherOptions()
     graph_builder = _Graph(
         beacons, opts, height_m, (opts.min_odometry_sigma_m, opts.min_odometry_sigma_rad)
     )
-    graph = gtsam.NonlinearFactorGraph()
-    values = gtsam.Values()
-    used = graph_builder.used_beacons(nodes)
-    graph_builder.beacon_factors(graph, values, used)
-    graph_builder.calibration_factors(graph, values)
-    graph_builder.start_factor(graph, initial[0])
-    for k, node in enumerate(nodes):
-        graph_builder.node_factors(graph, k, node)
-        values.insert(graph_builder.X(k), gtsam.Pose2(*initial[k]))
     params = gtsam.LevenbergMarquardtParams()
     params.setMaxIterations(opts.max_iterations)
+    used = graph_builder.used_beacons(nodes)
+
+    def build(moved: frozenset[int]) -> tuple[gtsam.NonlinearFactorGraph, gtsam.Values]:
+        graph = gtsam.NonlinearFactorGraph()
+        values = gtsam.Values()
+        graph_builder.beacon_factors(graph, values, used, moved)
+        graph_builder.calibration_factors(graph, values)
+        graph_builder.start_factor(graph, initial[0])
+        for k, node in enumerate(nodes):
+            graph_builder.node_factors(graph, k, node)
+            values.insert(graph_builder.X(k), gtsam.Pose2(*initial[k]))
+        return graph, values
+
+    graph, values = build(frozenset())
     before = graph.error(values)
     estimate = gtsam.LevenbergMarquardtOptimizer(graph, values, params).optimize()
+    if opts.beacon_prior_sigma_m is not None and opts.survey_inlier_m is not None:
+        estimated = np.array([estimate.atPoint2(graph_builder.L(b)) for b in used]).reshape(-1, 2)
+        deployed = beacons.positions()[used]
+        keep, rotation, shift = consistent_beacons(estimated, deployed, opts.survey_inlier_m)
+        moved = frozenset(used[i] for i in range(len(used)) if i not in keep)
+        if moved:
+            # Moved onto the majority's frame first: the optimiser alone would stop long
+            # before it got there (the frame's cost is tiny beside the ranges').
+            aligned = _moved_rigidly(
+                estimate,
+                rotation,
+                shift,
+                [graph_builder.X(k) for k in range(len(nodes))],
+                [graph_builder.L(b) for b in used],
+            )
+            graph, _values = build(moved)
+            estimate = gtsam.LevenbergMarquardtOptimizer(graph, aligned, params).optimize()
     poses = np.array(
         [
             (p.x(), p.y(), p.theta())

@@ -265,3 +265,48 @@ def test_that_a_causal_survey_without_a_start_pose_is_refused_in_one_line(
     expected = f"--survey with --method {method} needs --initial-pose (or use --method batch)"
     assert err == [f"beaconnav smooth: error: {expected}"]
     assert not out.exists()
+
+
+def test_that_a_survey_without_a_start_pose_holds_the_frame_with_the_beacons_that_agree(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Beacon 3 of 4 mounted 0.4 m from the plan, no --initial-pose. With every beacon's prior
+    # (and the filter's first guess) holding the frame, the moved one dragged the others:
+    # beacon 2 came out 0.22 m from where it is and the path 0.13 m RMSE off.
+    moved = tmp_path / "as-planned.yaml"
+    moved.write_text(
+        DEPLOYMENT.read_text().replace("{id: 3, x: -16.0, y: -6.0", "{id: 3, x: -15.6, y: -6.0")
+    )
+    report = tmp_path / "survey.json"
+    out = tmp_path / "smoothed.jsonl"
+    status = main(
+        [
+            *("smooth", "--deployment", str(moved)),
+            *("--ranges", str(FIXTURES / "external-ranges.csv")),
+            *("--odometry", str(FIXTURES / "external-odometry.csv")),
+            *("--survey", "--survey-out", str(report), "--out", str(out)),
+        ]
+    )
+    assert status == 0
+    assert "survey: 1 beacons more than 0.3 m off: 3" in capsys.readouterr().err
+    rows = {row["id"]: row for row in json.loads(report.read_text())}
+    assert rows[3]["estimated"] == pytest.approx([-16.0, -6.0], abs=0.05)
+    for beacon_id in (1, 2, 4):
+        assert rows[beacon_id]["moved_m"] < 0.05
+    smoothed = [json.loads(line) for line in out.read_text().splitlines()]
+    times = np.array([r["t"] for r in smoothed])
+    assert _rmse(times, np.array([(r["x"], r["y"]) for r in smoothed])) < 0.03
+
+
+def test_that_isam2_from_a_global_start_is_not_held_at_the_filters_first_guess(
+    tmp_path: Path,
+) -> None:
+    # Without --initial-pose iSAM2 once started at the filter's first estimate (1.2 m off
+    # here, the mean of a cloud over the map) with a given start's 5 cm prior: the first
+    # poses were held there, 0.6-1 m off. The prior is now as loose as the filter was.
+    status, out = _smooth_from_a_global_start(tmp_path, "--method", "isam2")
+    assert status == 0
+    rows = [json.loads(line) for line in out.read_text().splitlines()]
+    times = np.array([r["t"] for r in rows])
+    poses = np.array([(r["x"], r["y"]) for r in rows])
+    assert _rmse(times, poses) < 0.05  # was 0.17 m
