@@ -319,7 +319,8 @@ def consistent_beacons(
     """The largest set of beacons (rows) whose estimated positions, moved rigidly, lie within
     ``inlier_m`` of the deployed ones, and that motion (R, t): every pair's alignment is tried,
     the one that brings the most beacons within reach wins (ties: the smaller squared
-    residual), refined on those."""
+    residual), refined on those. Without a consistent majority (at least half, two or more),
+    all of them."""
     count = len(estimated)
     if count < 3:
         return (list(range(count)), *rigid_fit(estimated, deployed))
@@ -338,7 +339,10 @@ def consistent_beacons(
             key = (len(inliers), float(np.sum(residual[inliers] ** 2)))
             if key[0] > best[0] or (key[0] == best[0] and key[1] < best[1]):
                 best = (key[0], key[1], inliers)
-    return (best[2], *rigid_fit(estimated[best[2]], deployed[best[2]]))
+    keep = best[2]
+    if 2 * len(keep) < count or len(keep) < 2:
+        keep = list(range(count))  # no consistent majority: nothing to hold the frame with
+    return (keep, *rigid_fit(estimated[keep], deployed[keep]))
 
 
 def _moved_rigidly(

@@ -21,6 +21,7 @@ from beaconnav.localize.sensor import RangeNoise
 from beaconnav.localize.smoother import (
     SmootherOptions,
     build_nodes,
+    consistent_beacons,
     dead_reckoning,
     smooth_batch,
     smooth_fixed_lag,
@@ -310,3 +311,19 @@ def test_that_isam2_from_a_global_start_is_not_held_at_the_filters_first_guess(
     times = np.array([r["t"] for r in rows])
     poses = np.array([(r["x"], r["y"]) for r in rows])
     assert _rmse(times, poses) < 0.05  # was 0.17 m
+
+
+def test_that_the_consistent_beacons_are_the_majority_that_a_rigid_motion_brings_home() -> None:
+    deployed = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0], [2.0, 5.0]])
+    angle = math.radians(3.0)
+    rotation = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+    where = deployed.copy()
+    where[2] += (0.4, 0.0)  # mounted 0.4 m from the plan
+    # The fit's frame: turned by 3 degrees and shifted 0.3 m from the deployment's.
+    estimated = (where - (0.3, -0.2)) @ rotation
+    keep, r, t = consistent_beacons(estimated, deployed, 0.15)
+    assert keep == [0, 1, 3, 4]
+    assert np.allclose(estimated @ r.T + t, where, atol=1e-9)
+    # Half of them moved (each its own way): no majority, nothing dropped.
+    scattered = deployed + np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.6], [-0.7, 0.0], [0.0, 0.0]])
+    assert consistent_beacons(scattered, deployed, 0.15)[0] == [0, 1, 2, 3, 4]
