@@ -68,7 +68,7 @@ percent long make every range long in proportion; told a sigma far below that (1
 ranges 5-20 cm long), the likelihood is 5-30 sigma peaked, no pose explains the ranges, the
 set collapses on every update onto whichever pose splits the bias between the beacons it
 heard last, and the injection's lost test fires on it (a model error, not a lost robot):
-1.1-1.2x GTSAM iSAM2's RMSE on the simulated worlds told the same noise, 0.1-0.3 m off.
+1.06-1.15x GTSAM iSAM2's RMSE on the simulated worlds told the same noise, 0.1-0.2 m off.
 This is covariance matching (Mehra 1972) on a robust statistic of the innovations: their
 median, so that outliers and NLOS echoes (a minority) do not move it, and only when they
 are far beyond the configured sigma and of one sign across three beacons or more (what a
