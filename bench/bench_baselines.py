@@ -19,8 +19,9 @@ Data:
 
 Beside the methods, the posterior Cramer-Rao bound along each dataset's truth
 (:func:`attainability`): its RMS and its own peak / RMS, and the max / RMSE of runs of an
-estimator that attains it, so a reader sees where no efficient causal estimator can have max
-< 3x RMSE (a range gap: at its end the bound is dead reckoning's).
+efficient estimator (the bound's Kalman filter, given the true first pose with the
+uncertainty the methods are told around it), so a reader sees where no efficient causal
+estimator can have max < 3x RMSE (a range gap: at its end the bound is dead reckoning's).
 
 The particle filter runs with ``FILTER_SEEDS`` seeds on the real runs (the spread across
 seeds, one row each) and with the world's seed on the simulated ones.
@@ -75,7 +76,7 @@ FILTER_SEEDS = 3
 PARTICLES = 5000
 #: Lag of the fixed-lag smoother row.
 LAG_S = 5.0
-#: Runs of an estimator that attains the bound, drawn for the max / RMSE it has over one run.
+#: Runs of the efficient estimator, drawn for the max / RMSE it has over one run.
 EFFICIENT_DRAWS = 20
 
 
@@ -328,12 +329,16 @@ def simulated(kind: str, seed: int, scratch: Path) -> Dataset:
 @dataclass(frozen=True)
 class Attainability:
     """The posterior CRB along one dataset's truth, at its ranges' times (where the methods'
-    errors are taken), and what an estimator that attains it gets over one run."""
+    errors are taken), and what an efficient estimator given the methods' start gets over
+    one run."""
 
     times_s: np.ndarray
     #: sqrt(PCRB_xx + PCRB_yy) at each range.
     bound_m: np.ndarray
-    #: (draws,) RMSE and max error of each run of an estimator that attains the bound.
+    #: (draws,) RMSE and max error of each run of the efficient estimator: the bound's
+    #: Kalman filter along the truth, told ``START_COVARIANCE`` around the true first pose.
+    #: It attains the bound once the start is forgotten; in the first seconds its errors are
+    #: those a 5 cm / 5 degree prior lets the first ranges make, as the methods' are.
     efficient_rmse_m: np.ndarray
     efficient_max_m: np.ndarray
     note: str
@@ -354,9 +359,10 @@ def attainability(
     score`` uses) along ``data``'s truth: every range the methods get is a heard ping (a lost
     one informs nothing), from ``data.bound``'s beacons, noise and odometry, and the start as
     it really was: every method starts from the true first pose, so its error there is zero
-    (a zero prior covariance; the methods are told ``START_COVARIANCE`` around it, which a
-    Bayesian bound for that prior would make the largest at the start). None without a bound
-    model."""
+    (a zero prior covariance for the bound). The efficient estimator's draws are told what
+    the methods are told, ``START_COVARIANCE`` around that pose, and start with no error
+    (``draws_told_covariance``): the linearised optimal estimator of the same information,
+    whose first errors an exact start would hide. None without a bound model."""
     model = data.bound
     if model is None:
         return None
@@ -379,6 +385,7 @@ def attainability(
         np.zeros((3, 3)),
         draws=draws,
         rng=np.random.default_rng(seed),
+        draws_told_covariance=START_COVARIANCE,
     )
     return Attainability(
         times,
@@ -390,7 +397,7 @@ def attainability(
 
 
 def efficient_ratios(runs: list[Attainability]) -> np.ndarray:
-    """Per draw, the max / RMSE of an estimator that attains the bound, over a dataset's runs
+    """Per draw, the max / RMSE of the efficient estimator, over a dataset's runs
     pooled as the methods' rows are (RMSE over all runs, the largest max)."""
     efficient_rmse = np.sqrt(np.mean([r.efficient_rmse_m**2 for r in runs], axis=0))
     efficient_max = np.max([r.efficient_max_m for r in runs], axis=0)
@@ -420,9 +427,9 @@ MAX_GOAL_RMSE = 3.0
 def goals_line(
     rmse_m: float, worst_m: float, isam2_rmse_m: float, bound: list[Attainability] | None
 ) -> str:
-    """The two goals, each met or not, and beside max / RMSE whether it is within what an
-    estimator that attains the bound has (at or below the 95th percentile of its draws: no
-    worse than such an estimator; the goal as written stays < 3)."""
+    """The two goals, each met or not, and beside max / RMSE whether it is within what the
+    efficient estimator given the same start has (at or below the 95th percentile of its
+    draws: no worse than such an estimator; the goal as written stays < 3)."""
     versus = rmse_m / isam2_rmse_m
     ratio = worst_m / rmse_m
     text = (
@@ -433,7 +440,7 @@ def goals_line(
     if bound:
         low, high = np.percentile(efficient_ratios(bound), [5.0, 95.0])
         where = "above" if ratio > high else "below" if ratio < low else "within"
-        text += f"; {where} the {low:.1f}-{high:.1f} (5-95 %) of an estimator at the bound"
+        text += f"; {where} the {low:.1f}-{high:.1f} (5-95 %) of an efficient estimator"
     return text + ")"
 
 
@@ -694,15 +701,16 @@ def main(argv: list[str] | None = None) -> None:
         "## Filter vs iSAM2 (RMSE pooled over the seeds; goal <= 1.1) and max / RMSE (goal < 3)",
         "",
         "Each filter line says of each goal whether it is met, and beside max / RMSE whether "
-        "it is within the 5-95 % range of an estimator that attains the bound (above its 95 % "
-        "is worse than such an estimator; within it, the max is the statistical extreme an "
-        "estimator at the bound also has, which may still fail < 3).",
+        "it is within the 5-95 % range of an efficient estimator given the same start (above "
+        "its 95 % is worse than such an estimator; within it, the max is the statistical "
+        "extreme an efficient estimator also has, which may still fail < 3).",
         "",
         "Beside them, the posterior Cramer-Rao bound along each dataset's truth "
         "(`beaconnav.localize.pcrb`, as `beaconnav score` computes it: every range the methods "
         "get a heard ping, the start known exactly): its RMS, its own peak / RMS (no estimator "
         "that attains the bound can have max / RMSE below it), and the max / RMSE that runs of "
-        "an estimator attaining it have (the bound's Kalman filter along the truth, "
+        "an efficient estimator have (the bound's Kalman filter along the truth, told the "
+        "methods' start covariance around the true first pose and starting there, "
         f"{EFFICIENT_DRAWS} draws: the max of that many correlated errors is a few RMSE even "
         "where the bound is flat). " + _bound_notes(bounds) + ".",
         "",

@@ -105,8 +105,8 @@ def test_the_goals_line_says_of_each_goal_whether_it_is_met_and_how_the_max_comp
     # RMSE 1.0x iSAM2 (met), max 3.2 RMSE: not met, but within what the efficient one has.
     line = bench.goals_line(0.004, 0.0128, 0.004, efficient)
     assert line.startswith("RMSE / iSAM2 1.00 (goal <= 1.1: met); max / RMSE 3.2 (goal < 3: not")
-    assert "; within the 2.5-3.5 (5-95 %) of an estimator at the bound" in line
-    # 1.2x iSAM2 (not met) and max 5 RMSE: worse than an estimator at the bound.
+    assert "; within the 2.5-3.5 (5-95 %) of an efficient estimator" in line
+    # 1.2x iSAM2 (not met) and max 5 RMSE: worse than an efficient estimator.
     line = bench.goals_line(0.0048, 0.024, 0.004, efficient)
     assert "RMSE / iSAM2 1.20 (goal <= 1.1: not met)" in line
     assert "max / RMSE 5.0 (goal < 3: not met; above the 2.5-3.5" in line

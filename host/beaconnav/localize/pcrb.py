@@ -235,6 +235,7 @@ def pcrb_and_efficient_errors(
     height_m: FloatArray | None = None,
     draws: int = 0,
     rng: np.random.Generator | None = None,
+    draws_told_covariance: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Bound covariances ``(P, 3, 3)`` at each ping of a run, from the noise it was made with.
 
@@ -257,7 +258,14 @@ def pcrb_and_efficient_errors(
     measurement ``sqrt(w J) g . e + v`` per ping). Each draw's errors have the bound's
     covariance at each ping, and the correlation in time an efficient estimator's errors
     have, so the spread of its RMSE over one run is the spread that RMSE / PCRB of a run has
-    when the estimator is as good as the bound allows."""
+    when the estimator is as good as the bound allows.
+
+    ``draws_told_covariance``: the draws' Kalman filter is instead told that start covariance
+    and starts exactly at the truth (start error zero), the information an estimator has
+    that is given the true first pose with that uncertainty around it (as a localiser's
+    ``--initial-pose`` is): the linearised optimal estimator of that information, whose
+    first errors are larger than the bound's for an exactly known start (the bounds returned
+    are still those of ``initial_covariance``)."""
     times = truth[:, 0]
     unwrapped = np.unwrap(truth[:, 3])
     poses = np.column_stack((truth[:, 1], truth[:, 2], unwrapped))
@@ -285,6 +293,10 @@ def pcrb_and_efficient_errors(
     errors = (
         generator.standard_normal((draws, 3)) @ _root(covariance).T if draws else np.zeros((0, 3))
     )
+    # The draws' own covariance: the bound's, or the one their filter is told.
+    told = covariance if draws_told_covariance is None else np.array(draws_told_covariance)
+    if draws_told_covariance is not None:
+        errors = np.zeros((draws, 3))
     tick_roots = _root(tick_noise) if draws else tick_noise
     squared = np.empty((draws, count))
     current = poses[0].copy()
@@ -295,6 +307,8 @@ def pcrb_and_efficient_errors(
         while next_tick < len(times) and times[next_tick] <= t:
             state = _motion(current, poses[next_tick])
             covariance = state @ covariance @ state.T + tick_noise[next_tick]
+            if draws_told_covariance is not None:
+                told = state @ told @ state.T + tick_noise[next_tick]
             if draws:
                 errors = errors @ state.T + (
                     generator.standard_normal((draws, 3)) @ tick_roots[next_tick].T
@@ -303,6 +317,8 @@ def pcrb_and_efficient_errors(
             next_tick += 1
         state = _motion(current, ping_poses[k])
         covariance = state @ covariance @ state.T
+        if draws_told_covariance is not None:
+            told = state @ told @ state.T
         if draws:
             errors = errors @ state.T
         current = ping_poses[k]
@@ -312,6 +328,12 @@ def pcrb_and_efficient_errors(
             gain = ph / (1.0 + float(h @ ph))
             covariance = covariance - np.outer(gain, ph)
             covariance = 0.5 * (covariance + covariance.T)
+            if draws_told_covariance is not None:
+                told_ph = told @ h
+                told_gain = told_ph / (1.0 + float(h @ told_ph))
+                told = told - np.outer(told_gain, told_ph)
+                told = 0.5 * (told + told.T)
+                gain = told_gain
             if draws:
                 innovation = errors @ h + generator.standard_normal(draws)
                 errors = errors - np.outer(innovation, gain)

@@ -11,7 +11,13 @@ from localize_helpers import square_deployment
 from beaconnav.geometry.anchors import range_information as anchors_range_information
 from beaconnav.localize.coverage import BeaconTable
 from beaconnav.localize.motion import OdometryNoise
-from beaconnav.localize.pcrb import pcrb, position_bound_m, range_information
+from beaconnav.localize.pcrb import (
+    RangeNoiseModel,
+    pcrb,
+    pcrb_and_efficient_errors,
+    position_bound_m,
+    range_information,
+)
 
 BEACONS = BeaconTable.from_deployment(square_deployment())
 PRIOR = np.diag([1.0, 1.0, 1.0])
@@ -62,3 +68,43 @@ def test_that_driving_blind_grows_the_bound_and_ranges_shrink_it_again() -> None
     )
     assert np.all(np.diff(bound[1:-1]) > 0)
     assert bound[-1] < bound[-2]
+
+
+def test_that_draws_told_a_start_covariance_start_at_the_truth_with_larger_first_errors() -> None:
+    # A robot driving from (1.5, 2) to (2.5, 2), ranged by the square's beacons in turn. Told
+    # 5 cm around a start known exactly, the draws' filter starts with no error but lets its
+    # first ranges move it by their noise; the bounds returned stay those of the exact start.
+    ticks = np.arange(0.0, 2.05, 0.1)
+    truth = np.column_stack((ticks, 1.5 + ticks / 2.0, np.full_like(ticks, 2.0), 0 * ticks))
+    pings = ticks[1:]
+    index = [k % 4 for k in range(len(pings))]
+    told = np.diag([0.05**2, 0.05**2, math.radians(5.0) ** 2])
+
+    def run(draws_told: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        return pcrb_and_efficient_errors(
+            truth,
+            pings,
+            index,
+            [1.0] * len(pings),
+            BEACONS,
+            OdometryNoise(),
+            RangeNoiseModel(sigma0_m=0.01, sigma_per_m=0.0),
+            np.zeros((3, 3)),
+            draws=400,
+            rng=np.random.default_rng(3),
+            draws_told_covariance=draws_told,
+        )
+
+    exact_bounds, exact = run(None)
+    told_bounds, told_errors = run(told)
+    np.testing.assert_array_equal(told_bounds, exact_bounds)
+    # The first ping: ~1 cm (the range's noise, as a 5 cm prior lets it move the estimate)
+    # against the exact start's ~5 mm (the first tick's odometry noise, which one range corrects
+    # only along its beacon's direction).
+    told_first_m = math.sqrt(told_errors[:, 0].mean())
+    exact_first_m = math.sqrt(exact[:, 0].mean())
+    assert 0.007 < told_first_m < 0.014
+    assert told_first_m > 1.5 * exact_first_m
+    # Two seconds on, the start's prior is forgotten: the told filter's error is the bound's.
+    last_bound_m = math.sqrt(exact_bounds[-1, 0, 0] + exact_bounds[-1, 1, 1])
+    assert math.sqrt(told_errors[:, -1].mean()) < 1.3 * last_bound_m
