@@ -53,7 +53,7 @@ from beaconnav.localize.calibration import distort_ranges
 from beaconnav.localize.coverage import BeaconTable
 from beaconnav.localize.filter import LocalizerConfig
 from beaconnav.localize.maps import BoxMap
-from beaconnav.localize.pcrb import RangeNoiseModel, pcrb_and_efficient_errors
+from beaconnav.localize.pcrb import RangeNoiseModel, RealisedNoise, pcrb_and_efficient_errors
 from beaconnav.localize.runner import Localizer
 from beaconnav.localize.sensor import RangeNoise
 from beaconnav.localize.settings import PRESETS
@@ -90,6 +90,10 @@ class BoundModel:
     noise: RangeNoiseModel
     odometry: OdometryNoise
     note: str = ""
+    #: Are the data this model's own draws (Gaussian ranges about the true distances from
+    #: ``deployment``'s beacons, one odometry reading per truth row)? Then the efficient
+    #: estimator is also run on the data's own noise (:class:`RealisedNoise`).
+    own_noise: bool = False
 
 
 @dataclass
@@ -308,7 +312,14 @@ def simulated(kind: str, seed: int, scratch: Path) -> Dataset:
     elif kind == "beacon 3 mounted 0.35 m off":
         note += " (the beacons where they are)"
     bound = BoundModel(
-        deployment, RangeNoiseModel.from_json_dict(noise.to_json_dict()), SIM_ODOMETRY, note
+        deployment,
+        RangeNoiseModel.from_json_dict(noise.to_json_dict()),
+        SIM_ODOMETRY,
+        note,
+        # Ranges about the true distances with the world's Gaussian noise: not the outlier /
+        # NLOS mixture (a linear filter is not its efficient estimator) nor a scale error.
+        own_noise=kind
+        not in ("outliers 5 % + NLOS 10 %", "ranges 7 % long + offsets", "ranges 5 % long"),
     )
     return Dataset(
         name=f"sim: {kind}",
@@ -342,6 +353,9 @@ class Attainability:
     efficient_rmse_m: np.ndarray
     efficient_max_m: np.ndarray
     note: str
+    #: The same filter fed this run's own odometry and ranges (``BoundModel.own_noise``):
+    #: its squared position error at each range; None where the data are not the model's.
+    realised_squared_m2: np.ndarray | None = None
 
     @property
     def rms_m(self) -> float:
@@ -374,6 +388,7 @@ def attainability(
         key=lambda e: e.t_s,
     )
     times = np.array([e.t_s for e in pings])
+    realised = realised_noise(data, beacons, pings) if model.own_noise else None
     bounds, squared = pcrb_and_efficient_errors(
         data.truth[:, :4],
         times,
@@ -386,14 +401,50 @@ def attainability(
         draws=draws,
         rng=np.random.default_rng(seed),
         draws_told_covariance=START_COVARIANCE,
+        realised=realised,
     )
+    own = None
+    if realised is not None:
+        own, squared = squared[-1], squared[:-1]
     return Attainability(
         times,
         np.sqrt(bounds[:, 0, 0] + bounds[:, 1, 1]),
         np.sqrt(squared.mean(axis=1)),
         np.sqrt(squared.max(axis=1)),
         model.note,
+        own,
     )
+
+
+def realised_noise(data: Dataset, beacons: BeaconTable, pings: list[RangeEvent]) -> RealisedNoise:
+    """The noise ``data`` really has, against its truth: each odometry reading applied at the
+    true pose it started from, less the true pose it moved to (world frame), and each
+    range less the true distance (``data.bound``'s beacons, their heights included)."""
+    assert data.bound is not None
+    truth = data.truth
+    readings = [e for e in data.events if isinstance(e, OdometryEvent)]
+    if len(readings) != len(truth) or not np.allclose([e.t_s for e in readings], truth[:, 0]):
+        raise ValueError(f"{data.name}: the odometry readings are not at the truth's rows")
+    poses = np.column_stack((truth[:, 1], truth[:, 2], np.unwrap(truth[:, 3])))
+    tick_error = np.zeros((len(poses), 3))
+    for i in range(1, len(poses)):
+        x, y, theta = poses[i - 1]
+        c, s = math.cos(theta), math.sin(theta)
+        reading = readings[i]
+        moved = (
+            x + c * reading.dx_m - s * reading.dy_m,
+            y + s * reading.dx_m + c * reading.dy_m,
+            theta + reading.dtheta_rad,
+        )
+        tick_error[i] = np.subtract(moved, poses[i])
+    index = beacons.index_of()
+    t = np.array([e.t_s for e in pings])
+    x = np.interp(t, truth[:, 0], truth[:, 1])
+    y = np.interp(t, truth[:, 0], truth[:, 2])
+    which = np.array([index[e.beacon_id] for e in pings], dtype=np.int64)
+    planar = np.hypot(x - beacons.x_m[which], y - beacons.y_m[which])
+    distance = np.hypot(planar, beacons.height_m[which])
+    return RealisedNoise(tick_error, np.array([e.range_m for e in pings]) - distance)
 
 
 def efficient_ratios(runs: list[Attainability]) -> np.ndarray:
@@ -412,10 +463,28 @@ def attainability_line(runs: list[Attainability]) -> str:
     peak = max(r.peak_m for r in runs)
     ratios = efficient_ratios(runs)
     low, mid, high = np.percentile(ratios, [5.0, 50.0, 95.0])
-    return (
+    text = (
         f"bound: RMS {_length(rms)}, peak / RMS {peak / rms:.1f}; an efficient estimator's "
         f"max / RMSE {mid:.1f} ({low:.1f}-{high:.1f}, 5-95 % of {len(ratios)} draws)"
     )
+    own = own_noise_errors(runs)
+    if own is not None:
+        text += (
+            f"; on this data's own noise RMSE {_length(own[0])}, max {_length(own[1])}, "
+            f"max / RMSE {own[1] / own[0]:.1f}"
+        )
+    return text
+
+
+def own_noise_errors(runs: list[Attainability]) -> tuple[float, float] | None:
+    """RMSE and max error of the efficient estimator fed the runs' own noise, pooled as the
+    methods' rows are; None unless every run has them."""
+    squared = [r.realised_squared_m2 for r in runs]
+    if not runs or any(s is None for s in squared):
+        return None
+    present = [s for s in squared if s is not None]
+    rmse = math.sqrt(sum(float(s.mean()) for s in present) / len(present))
+    return rmse, math.sqrt(max(float(s.max()) for s in present))
 
 
 #: The issue's goals for the causal filter: RMSE within this factor of iSAM2's, and max
@@ -441,6 +510,9 @@ def goals_line(
         low, high = np.percentile(efficient_ratios(bound), [5.0, 95.0])
         where = "above" if ratio > high else "below" if ratio < low else "within"
         text += f"; {where} the {low:.1f}-{high:.1f} (5-95 %) of an efficient estimator"
+        own = own_noise_errors(bound)
+        if own is not None:
+            text += f"; max {worst_m / own[1]:.2f}x the efficient estimator's on this data"
     return text + ")"
 
 
@@ -703,7 +775,11 @@ def main(argv: list[str] | None = None) -> None:
         "Each filter line says of each goal whether it is met, and beside max / RMSE whether "
         "it is within the 5-95 % range of an efficient estimator given the same start (above "
         "its 95 % is worse than such an estimator; within it, the max is the statistical "
-        "extreme an efficient estimator also has, which may still fail < 3).",
+        "extreme an efficient estimator also has, which may still fail < 3). Where the data "
+        "are the bound model's own draws (Gaussian ranges, the simulated odometry), the same "
+        "efficient estimator is also fed the data's own noise (`RealisedNoise`: each odometry "
+        "reading's and each range's error against the truth): its max is the error this very "
+        "run's noise forces, and the filter's max is given as a multiple of it.",
         "",
         "Beside them, the posterior Cramer-Rao bound along each dataset's truth "
         "(`beaconnav.localize.pcrb`, as `beaconnav score` computes it: every range the methods "

@@ -51,6 +51,22 @@ def test_a_range_gap_puts_the_bound_s_peak_at_the_gap_s_end(tmp_path: Path) -> N
     assert np.all(gap.efficient_max_m >= gap.efficient_rmse_m)
     assert np.all(np.isin(gap.times_s, clean.times_s))
     assert not np.any((gap.times_s > 40.0) & (gap.times_s < 70.0))
+    # Fed the run's own noise, the efficient estimator's largest error is at the gap's end too.
+    assert gap.realised_squared_m2 is not None
+    assert 70.0 <= float(gap.times_s[int(np.argmax(gap.realised_squared_m2))]) < 70.5
+
+
+def test_the_efficient_estimator_fed_the_clean_world_s_own_noise_is_as_far_off_as_the_bound(
+    tmp_path: Path,
+) -> None:
+    # The simulated data are the bound model's own draws: one run's RMSE of the estimator fed
+    # them is the bound's RMS to within one run's spread (0.65-1.40 is an efficient
+    # estimator's 5-95 % on the demo world); a frame or sign wrong in the odometry or range
+    # errors read off the data would be many times that.
+    clean = bench.attainability(bench.simulated("clean", 0, tmp_path), draws=0)
+    assert clean is not None and clean.realised_squared_m2 is not None
+    own_rmse_m = math.sqrt(float(clean.realised_squared_m2.mean()))
+    assert 0.8 < own_rmse_m / clean.rms_m < 1.25
 
 
 def test_attainability_line_pools_runs_as_the_method_rows_are() -> None:
@@ -72,6 +88,29 @@ def test_attainability_line_pools_runs_as_the_method_rows_are() -> None:
     # Draw 0: max 6 mm over RMSE 2 mm = 3.0; draw 1: 10 mm over sqrt(10) mm = 3.16 (the 95th
     # percentile between them 3.15).
     assert "max / RMSE 3.1 (3.0-3.2, 5-95 % of 2 draws)" in line
+    assert "own noise" not in line
+    # With the runs' own noise, pooled as the rows are: mean squared 4 and 1 mm^2 per run,
+    # RMSE sqrt(2.5) = 1.6 mm; the largest error over both sqrt(8) = 2.8 mm.
+    first_own = bench.Attainability(
+        first.times_s,
+        first.bound_m,
+        first.efficient_rmse_m,
+        first.efficient_max_m,
+        "",
+        np.array([0.0, 8e-6]),
+    )
+    second_own = bench.Attainability(
+        second.times_s,
+        second.bound_m,
+        second.efficient_rmse_m,
+        second.efficient_max_m,
+        "",
+        np.array([1e-6, 1e-6]),
+    )
+    line = bench.attainability_line([first_own, second_own])
+    assert line.endswith("; on this data's own noise RMSE 1.6 mm, max 2.8 mm, max / RMSE 1.8")
+    # Not every run has it: not printed.
+    assert "own noise" not in bench.attainability_line([first_own, second])
 
 
 def test_range_fit_recovers_a_scale_an_offset_and_the_spread() -> None:
@@ -113,3 +152,29 @@ def test_the_goals_line_says_of_each_goal_whether_it_is_met_and_how_the_max_comp
     # max 2.0 RMSE: the goal met, below the efficient range; no bound: no comparison.
     assert "(goal < 3: met; below the" in bench.goals_line(0.004, 0.008, 0.004, efficient)
     assert bench.goals_line(0.004, 0.008, 0.004, None).endswith("(goal < 3: met)")
+    # Fed the data's own noise the efficient estimator's largest error was 6.4 mm: a filter's
+    # 12.8 mm is twice it.
+    zeros = np.zeros(2)
+    own = bench.Attainability(
+        zeros, zeros, np.array([0.002]), np.array([0.005]), "", np.array([0.0064**2, 1e-6])
+    )
+    line = bench.goals_line(0.004, 0.0128, 0.004, [own])
+    assert line.endswith("; max 2.00x the efficient estimator's on this data)")
+
+
+@pytest.mark.parametrize("kind", ["clean", "30 s gap in the ranges"])
+def test_the_filter_s_largest_error_is_the_one_the_data_s_own_noise_forces(
+    kind: str, tmp_path: Path
+) -> None:
+    # "Never diverging", as a run can show it: the uncalibrated filter's largest error is no
+    # more than a little above the largest error of the efficient estimator fed the same
+    # run's odometry and ranges (measured: 13.05 / 12.90 mm at the same update on the clean
+    # world, 98.3 / 97.3 mm at the gap's end), not a multiple of its RMSE, which across a gap
+    # no estimator can keep below 3.
+    data = bench.simulated(kind, 0, tmp_path)
+    times, poses, _note = bench._filter(data, False, 0)
+    _rmse_m, worst_m = bench._errors(data, times, poses)
+    own = bench.attainability(data, draws=0)
+    assert own is not None and own.realised_squared_m2 is not None
+    own_worst_m = math.sqrt(float(own.realised_squared_m2.max()))
+    assert worst_m < 1.2 * own_worst_m

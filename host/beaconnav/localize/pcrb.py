@@ -223,6 +223,26 @@ def _mixture_information(r_m: float, noise: RangeNoiseModel) -> float:
     return float(np.trapezoid(integrand, z))
 
 
+@dataclass(frozen=True)
+class RealisedNoise:
+    """The noise one recorded run really had, for the efficient estimator's errors on it
+    (``pcrb_and_efficient_errors(realised=)``): what the Kalman filter linearised along the
+    truth makes of that run's own odometry and ranges, where its draws make up their own.
+
+    ``tick_error`` is ``(K, 3)``: at each odometry tick (row 0 unused) the world-frame pose
+    error that tick's reading adds (the reading applied at the true pose, less the true
+    pose it moved to: x_m, y_m, theta_rad); ``range_error_m`` is ``(P,)``, each ping's
+    measured range less the true distance. Meaningful for Gaussian range noise: the filter is
+    linear, so one outlier moves it as far as its residual says (an efficient estimator of a
+    mixture is not linear)."""
+
+    tick_error: FloatArray
+    range_error_m: FloatArray
+    #: The run's start error (estimate less truth) for a filter told ``initial_covariance``;
+    #: with ``draws_told_covariance`` the start is exact and this is ignored.
+    start_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
 def pcrb_and_efficient_errors(
     truth: FloatArray,
     ping_t_s: FloatArray,
@@ -236,6 +256,7 @@ def pcrb_and_efficient_errors(
     draws: int = 0,
     rng: np.random.Generator | None = None,
     draws_told_covariance: FloatArray | None = None,
+    realised: RealisedNoise | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Bound covariances ``(P, 3, 3)`` at each ping of a run, from the noise it was made with.
 
@@ -265,7 +286,13 @@ def pcrb_and_efficient_errors(
     that is given the true first pose with that uncertainty around it (as a localiser's
     ``--initial-pose`` is): the linearised optimal estimator of that information, whose
     first errors are larger than the bound's for an exactly known start (the bounds returned
-    are still those of ``initial_covariance``)."""
+    are still those of ``initial_covariance``).
+
+    ``realised``: one more row of squared errors, the last (``(draws + 1, P)``), from the same
+    filter fed that run's own noise (:class:`RealisedNoise`) instead of draws: the errors an
+    efficient estimator makes on this very data, so that a method's largest error can be held
+    against the one this run's odometry and ranges force, not only against the draws' spread.
+    The draws are the same with or without it (it takes no random numbers)."""
     times = truth[:, 0]
     unwrapped = np.unwrap(truth[:, 3])
     poses = np.column_stack((truth[:, 1], truth[:, 2], unwrapped))
@@ -297,8 +324,13 @@ def pcrb_and_efficient_errors(
     told = covariance if draws_told_covariance is None else np.array(draws_told_covariance)
     if draws_told_covariance is not None:
         errors = np.zeros((draws, 3))
+    rows = draws
+    if realised is not None:
+        rows += 1
+        start = (0.0, 0.0, 0.0) if draws_told_covariance is not None else realised.start_error
+        errors = np.vstack((errors, np.array(start, dtype=np.float64)))
     tick_roots = _root(tick_noise) if draws else tick_noise
-    squared = np.empty((draws, count))
+    squared = np.empty((rows, count))
     current = poses[0].copy()
     # Ticks first at equal times (the board's ODOMETRY goes before a ping stamped alike).
     next_tick = 1
@@ -309,17 +341,21 @@ def pcrb_and_efficient_errors(
             covariance = state @ covariance @ state.T + tick_noise[next_tick]
             if draws_told_covariance is not None:
                 told = state @ told @ state.T + tick_noise[next_tick]
-            if draws:
-                errors = errors @ state.T + (
-                    generator.standard_normal((draws, 3)) @ tick_roots[next_tick].T
-                )
+            if rows:
+                errors = errors @ state.T
+                if draws:
+                    errors[:draws] += (
+                        generator.standard_normal((draws, 3)) @ tick_roots[next_tick].T
+                    )
+                if realised is not None:
+                    errors[draws] += realised.tick_error[next_tick]
             current = poses[next_tick]
             next_tick += 1
         state = _motion(current, ping_poses[k])
         covariance = state @ covariance @ state.T
         if draws_told_covariance is not None:
             told = state @ told @ state.T
-        if draws:
+        if rows:
             errors = errors @ state.T
         current = ping_poses[k]
         if information[k] > 0.0:
@@ -334,11 +370,16 @@ def pcrb_and_efficient_errors(
                 told = told - np.outer(told_gain, told_ph)
                 told = 0.5 * (told + told.T)
                 gain = told_gain
-            if draws:
-                innovation = errors @ h + generator.standard_normal(draws)
+            if rows:
+                # The prediction's error less the measurement's, in units of its sigma.
+                innovation = errors @ h
+                if draws:
+                    innovation[:draws] += generator.standard_normal(draws)
+                if realised is not None:
+                    innovation[draws] -= math.sqrt(information[k]) * realised.range_error_m[k]
                 errors = errors - np.outer(innovation, gain)
         bounds[k] = covariance
-        if draws:
+        if rows:
             squared[:, k] = errors[:, 0] ** 2 + errors[:, 1] ** 2
     return bounds, squared
 

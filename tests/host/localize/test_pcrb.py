@@ -13,6 +13,8 @@ from beaconnav.localize.coverage import BeaconTable
 from beaconnav.localize.motion import OdometryNoise
 from beaconnav.localize.pcrb import (
     RangeNoiseModel,
+    RealisedNoise,
+    _tick_process_noise,
     pcrb,
     pcrb_and_efficient_errors,
     position_bound_m,
@@ -108,3 +110,147 @@ def test_that_draws_told_a_start_covariance_start_at_the_truth_with_larger_first
     # Two seconds on, the start's prior is forgotten: the told filter's error is the bound's.
     last_bound_m = math.sqrt(exact_bounds[-1, 0, 0] + exact_bounds[-1, 1, 1])
     assert math.sqrt(told_errors[:, -1].mean()) < 1.3 * last_bound_m
+
+
+def _straight_run(seconds: float = 2.0) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """A robot driving from (1.5, 2) along +x at 0.5 m/s, a tick every 0.1 s, and a ping of
+    the square's beacons in turn at each tick after the first."""
+    ticks = np.arange(0.0, seconds + 0.05, 0.1)
+    truth = np.column_stack((ticks, 1.5 + ticks / 2.0, np.full_like(ticks, 2.0), 0 * ticks))
+    pings = ticks[1:]
+    return truth, pings, [k % 4 for k in range(len(pings))]
+
+
+def _realised_errors(
+    truth: np.ndarray,
+    pings: np.ndarray,
+    index: list[int],
+    realised: RealisedNoise,
+    weights: list[float] | None = None,
+    draws: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
+    return pcrb_and_efficient_errors(
+        truth,
+        pings,
+        index,
+        [1.0] * len(pings) if weights is None else weights,
+        BEACONS,
+        OdometryNoise(),
+        RangeNoiseModel(sigma0_m=0.01, sigma_per_m=0.0),
+        np.zeros((3, 3)),
+        draws=draws,
+        rng=np.random.default_rng(5),
+        realised=realised,
+    )
+
+
+def test_that_an_efficient_estimator_fed_no_noise_stays_on_the_truth() -> None:
+    truth, pings, index = _straight_run()
+    silent = RealisedNoise(np.zeros((len(truth), 3)), np.zeros(len(pings)))
+    _bounds, squared = _realised_errors(truth, pings, index, silent)
+    assert squared.shape == (1, len(pings))
+    assert not np.any(squared)
+
+
+def test_that_one_tick_s_heading_error_swings_the_blind_path_sideways() -> None:
+    # 10 mrad of heading from the first tick's reading and no range heard: after 1.9 m more
+    # of straight driving the estimate is 19 mm to the side (and the tick's own step, 0.05 m,
+    # adds nothing sideways: its error is in heading only).
+    truth, pings, index = _straight_run()
+    tick_error = np.zeros((len(truth), 3))
+    tick_error[1, 2] = 0.01
+    blind = RealisedNoise(tick_error, np.zeros(len(pings)))
+    _bounds, squared = _realised_errors(truth, pings, index, blind, weights=[0.0] * len(pings))
+    driven_m = float(truth[-1, 1] - truth[1, 1])
+    assert math.sqrt(squared[0, -1]) == pytest.approx(0.01 * driven_m, rel=1e-9)
+
+
+def test_that_ranges_2_cm_long_put_the_estimate_2_cm_farther_from_their_beacon() -> None:
+    # A robot standing at (2, 1.5) with a 1 m prior, ranged 40 times by beacon 0 alone, every
+    # range 2 cm long: the estimate ends 2 cm farther from the beacon along the line to it,
+    # and nowhere across it (one beacon says nothing across).
+    ticks = np.arange(0.0, 4.05, 0.1)
+    truth = np.column_stack((ticks, np.full_like(ticks, 2.0), np.full_like(ticks, 1.5), 0 * ticks))
+    pings = ticks[1:]
+    long = RealisedNoise(np.zeros((len(truth), 3)), np.full(len(pings), 0.02))
+    _bounds, squared = pcrb_and_efficient_errors(
+        truth,
+        pings,
+        [0] * len(pings),
+        [1.0] * len(pings),
+        BEACONS,
+        OdometryNoise(),
+        RangeNoiseModel(sigma0_m=0.01, sigma_per_m=0.0),
+        np.eye(3),
+        realised=long,
+    )
+    assert math.sqrt(squared[0, -1]) == pytest.approx(0.02, rel=1e-3)
+    assert math.sqrt(squared[0, 0]) == pytest.approx(0.02, rel=0.05)
+
+
+def test_that_ranges_agreeing_with_an_odometry_error_leave_it_where_it_is() -> None:
+    # The first tick's reading puts the estimate 2 cm farther from beacon 0 (at the origin)
+    # than the robot is; every range from it is 2 cm long, as from that estimate: each
+    # innovation is zero, so the error stays 2 cm at every ping. (With the range's sign
+    # reversed the first range would pull the estimate 4 cm's worth the other way.)
+    ticks = np.arange(0.0, 2.05, 0.1)
+    truth = np.column_stack((ticks, np.full_like(ticks, 2.0), np.full_like(ticks, 1.5), 0 * ticks))
+    pings = ticks[1:] + 0.01
+    tick_error = np.zeros((len(truth), 3))
+    tick_error[1, :2] = 0.02 * np.array([0.8, 0.6])  # along the line from beacon 0
+    agreeing = RealisedNoise(tick_error, np.full(len(pings), 0.02))
+    _bounds, squared = pcrb_and_efficient_errors(
+        truth,
+        pings,
+        [0] * len(pings),
+        [1.0] * len(pings),
+        BEACONS,
+        OdometryNoise(),
+        RangeNoiseModel(sigma0_m=0.01, sigma_per_m=0.0),
+        np.eye(3),
+        realised=agreeing,
+    )
+    np.testing.assert_allclose(np.sqrt(squared[0]), 0.02, rtol=1e-9)
+
+
+def test_that_noise_drawn_from_the_model_gives_the_bound_s_errors_on_average() -> None:
+    # Runs whose own noise is drawn from the model the bound is computed for: averaged over
+    # them, the efficient estimator's squared error at each ping is the bound's (a sign or a
+    # frame wrong in the realised recursion would leave it far off).
+    truth, pings, index = _straight_run()
+    tick_noise = _tick_process_noise(
+        np.column_stack((truth[:, 1], truth[:, 2], truth[:, 3])), OdometryNoise()
+    )
+    rng = np.random.default_rng(11)
+    runs = 300
+    total = np.zeros(len(pings))
+    bounds = np.zeros((len(pings), 3, 3))
+    for _ in range(runs):
+        tick_error = np.array(
+            [rng.multivariate_normal(np.zeros(3), q + 1e-18 * np.eye(3)) for q in tick_noise]
+        )
+        realised = RealisedNoise(tick_error, 0.01 * rng.standard_normal(len(pings)))
+        bounds, squared = _realised_errors(truth, pings, index, realised)
+        total += squared[0]
+    mean_squared = total / runs
+    bound_squared = bounds[:, 0, 0] + bounds[:, 1, 1]
+    assert float(mean_squared.mean() / bound_squared.mean()) == pytest.approx(1.0, abs=0.12)
+
+
+def test_that_the_draws_are_the_same_with_or_without_the_realised_run() -> None:
+    truth, pings, index = _straight_run()
+    silent = RealisedNoise(np.zeros((len(truth), 3)), np.zeros(len(pings)))
+    _b, with_realised = _realised_errors(truth, pings, index, silent, draws=50)
+    _b, without = pcrb_and_efficient_errors(
+        truth,
+        pings,
+        index,
+        [1.0] * len(pings),
+        BEACONS,
+        OdometryNoise(),
+        RangeNoiseModel(sigma0_m=0.01, sigma_per_m=0.0),
+        np.zeros((3, 3)),
+        draws=50,
+        rng=np.random.default_rng(5),
+    )
+    np.testing.assert_array_equal(with_realised[:50], without)
