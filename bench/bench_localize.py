@@ -57,6 +57,9 @@ SLOT_US = TIMING_MIN_CYCLE_US
 #: block of 5 seeds to the next (0.996..1.058 and 1.020..1.089 over four blocks), more than
 #: the effects compared here; 20 runs cost a few seconds.
 SEEDS = 20
+#: From this time on a run's start (drawn from the 5 cm / 5 degree prior) is forgotten: the
+#: first estimates are as far off as the drawn start lets the first ranges put them.
+SETTLED_S = 1.0
 ODOMETRY_HZ = 20.0
 TURN_RATE_DPS = math.degrees(1.0)
 
@@ -178,6 +181,10 @@ class AccuracyResult:
     seeds: int
     #: Per run: (world seed, RMSE, start offset from the truth in m and degrees).
     runs: list[tuple[int, float, float, float]]
+    #: Where the largest error is: (world seed, t_s).
+    worst_at: tuple[int, float] = (0, 0.0)
+    #: The largest error from ``SETTLED_S`` on (the start's prior forgotten).
+    max_settled_m: float = 0.0
 
     @property
     def ratio(self) -> float:
@@ -202,6 +209,8 @@ def accuracy(
     squared: list[float] = []
     bounds: list[float] = []
     worst = 0.0
+    worst_at = (0, 0.0)
+    settled = 0.0
     errors_all: list[float] = []
     runs: list[tuple[int, float, float, float]] = []
     for seed in range(seeds):
@@ -231,7 +240,10 @@ def accuracy(
             run_squared.append(error * error)
             errors_all.append(error)
             bounds.append(float(bound[k] ** 2))
-            worst = max(worst, error)
+            if error > worst:
+                worst, worst_at = error, (100 + seed, estimate.t_s)
+            if estimate.t_s >= SETTLED_S:
+                settled = max(settled, error)
         offset = start - run.true_poses[0]
         runs.append(
             (
@@ -250,6 +262,8 @@ def accuracy(
         updates=len(squared),
         seeds=seeds,
         runs=runs,
+        worst_at=worst_at,
+        max_settled_m=settled,
     )
 
 
@@ -434,6 +448,13 @@ def main() -> None:
         f"< 3x; {'met' if rough.max_error_m < 3.0 * rough.rmse_m else 'not met'}). "
         "The bound covers the Gaussian part of the noise only, so this run is compared with "
         "the clean one, not with the bound.",
+        *[
+            f"- {r.label}: the largest error is world seed {r.worst_at[0]}'s at t = "
+            f"{r.worst_at[1]:.2f} s; from t = {SETTLED_S:g} s on (the drawn start forgotten) "
+            f"the largest is {1000 * r.max_settled_m:.1f} mm = "
+            f"{r.max_settled_m / r.rmse_m:.1f} x the row's RMSE."
+            for r in (clean, rough)
+        ],
         "",
         "For comparison, the same clean runs without a motion model (a fix per round of "
         f"8 pings, while the robot moves {0.3 * 8 * SLOT_US / 1e4:.0f} cm):",
