@@ -118,6 +118,14 @@ def test_that_with_nothing_to_calibrate_the_calibrating_filter_is_as_accurate_as
     assert abs(mean[0] - 1.0) < 0.001
 
 
+def _beacon_3_moved() -> Deployment:
+    """The ring as the deployment says it is, beacon 3 written 0.35 m from where it is."""
+    ring = ring_deployment_8()
+    return replace(
+        ring, beacons=[replace(b, x=b.x + 0.35) if b.id == 3 else b for b in ring.beacons]
+    )
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_that_a_beacon_mounted_elsewhere_gets_no_offset_and_its_ranges_are_rejected(
     seed: int,
@@ -130,10 +138,7 @@ def test_that_a_beacon_mounted_elsewhere_gets_no_offset_and_its_ranges_are_rejec
     # ratio spreads 0.9-2.8 with the particles' own draws (filter seeds 2-5, both runs), so
     # the RMSEs are pooled over three filter seeds.
     run = _run(loops=3, seed=seed)
-    told = ring_deployment_8()
-    told = replace(
-        told, beacons=[replace(b, x=b.x + 0.35) if b.id == 3 else b for b in told.beacons]
-    )
+    told = _beacon_3_moved()
     events = run.events()
     calibrated_ms = plain_ms = 0.0
     for filter_seed in (2, 3, 4):
@@ -165,10 +170,7 @@ def test_that_a_beacon_mounted_elsewhere_never_gets_an_offset_that_takes_up_its_
     # at -0.31 m. Now it is dropped once 10 of its residuals have a median beyond the drop
     # test's 3 sigmas (3.75 s), and an offset beyond 3 prior sigmas is never unlocked.
     run = _run(loops=3, seed=seed)
-    told = ring_deployment_8()
-    told = replace(
-        told, beacons=[replace(b, x=b.x + 0.35) if b.id == 3 else b for b in told.beacons]
-    )
+    told = _beacon_3_moved()
     config = LocalizerConfig(
         n_particles=1000,
         calibrate=True,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -72,26 +73,78 @@ def test_that_driving_blind_grows_the_bound_and_ranges_shrink_it_again() -> None
     assert bound[-1] < bound[-2]
 
 
+def _straight_run(seconds: float = 2.0) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """A robot driving from (1.5, 2) along +x at 0.5 m/s, a tick every 0.1 s, and a ping of
+    the square's beacons in turn at each tick after the first."""
+    ticks = np.arange(0.0, seconds + 0.05, 0.1)
+    truth = np.column_stack((ticks, 1.5 + ticks / 2.0, np.full_like(ticks, 2.0), 0 * ticks))
+    pings = ticks[1:]
+    return truth, pings, [k % 4 for k in range(len(pings))]
+
+
+def _standing_run(seconds: float, ping_delay_s: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """A robot standing at (2, 1.5), a tick every 0.1 s, and a ping ``ping_delay_s`` after
+    each tick but the first."""
+    ticks = np.arange(0.0, seconds + 0.05, 0.1)
+    truth = np.column_stack((ticks, np.full_like(ticks, 2.0), np.full_like(ticks, 1.5), 0 * ticks))
+    return truth, ticks[1:] + ping_delay_s
+
+
+def _bound_run(
+    truth: np.ndarray,
+    pings: np.ndarray,
+    index: list[int],
+    prior: np.ndarray | None = None,
+    weights: list[float] | None = None,
+    **options: Any,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``pcrb_and_efficient_errors`` with these tests' square, default odometry noise and
+    1 cm ranges, every ping heard unless ``weights`` says otherwise, the start known exactly
+    unless ``prior`` is given."""
+    return pcrb_and_efficient_errors(
+        truth,
+        pings,
+        index,
+        [1.0] * len(pings) if weights is None else weights,
+        BEACONS,
+        OdometryNoise(),
+        RangeNoiseModel(sigma0_m=0.01, sigma_per_m=0.0),
+        np.zeros((3, 3)) if prior is None else prior,
+        **options,
+    )
+
+
+def _realised_errors(
+    truth: np.ndarray,
+    pings: np.ndarray,
+    index: list[int],
+    realised: RealisedNoise,
+    weights: list[float] | None = None,
+    draws: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
+    return _bound_run(
+        truth,
+        pings,
+        index,
+        weights=weights,
+        draws=draws,
+        rng=np.random.default_rng(5),
+        realised=realised,
+    )
+
+
 def test_that_draws_told_a_start_covariance_start_at_the_truth_with_larger_first_errors() -> None:
     # A robot driving from (1.5, 2) to (2.5, 2), ranged by the square's beacons in turn. Told
     # 5 cm around a start known exactly, the draws' filter starts with no error but lets its
     # first ranges move it by their noise; the bounds returned stay those of the exact start.
-    ticks = np.arange(0.0, 2.05, 0.1)
-    truth = np.column_stack((ticks, 1.5 + ticks / 2.0, np.full_like(ticks, 2.0), 0 * ticks))
-    pings = ticks[1:]
-    index = [k % 4 for k in range(len(pings))]
+    truth, pings, index = _straight_run()
     told = np.diag([0.05**2, 0.05**2, math.radians(5.0) ** 2])
 
     def run(draws_told: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        return pcrb_and_efficient_errors(
+        return _bound_run(
             truth,
             pings,
             index,
-            [1.0] * len(pings),
-            BEACONS,
-            OdometryNoise(),
-            RangeNoiseModel(sigma0_m=0.01, sigma_per_m=0.0),
-            np.zeros((3, 3)),
             draws=400,
             rng=np.random.default_rng(3),
             draws_told_covariance=draws_told,
@@ -110,38 +163,6 @@ def test_that_draws_told_a_start_covariance_start_at_the_truth_with_larger_first
     # Two seconds on, the start's prior is forgotten: the told filter's error is the bound's.
     last_bound_m = math.sqrt(exact_bounds[-1, 0, 0] + exact_bounds[-1, 1, 1])
     assert math.sqrt(told_errors[:, -1].mean()) < 1.3 * last_bound_m
-
-
-def _straight_run(seconds: float = 2.0) -> tuple[np.ndarray, np.ndarray, list[int]]:
-    """A robot driving from (1.5, 2) along +x at 0.5 m/s, a tick every 0.1 s, and a ping of
-    the square's beacons in turn at each tick after the first."""
-    ticks = np.arange(0.0, seconds + 0.05, 0.1)
-    truth = np.column_stack((ticks, 1.5 + ticks / 2.0, np.full_like(ticks, 2.0), 0 * ticks))
-    pings = ticks[1:]
-    return truth, pings, [k % 4 for k in range(len(pings))]
-
-
-def _realised_errors(
-    truth: np.ndarray,
-    pings: np.ndarray,
-    index: list[int],
-    realised: RealisedNoise,
-    weights: list[float] | None = None,
-    draws: int = 0,
-) -> tuple[np.ndarray, np.ndarray]:
-    return pcrb_and_efficient_errors(
-        truth,
-        pings,
-        index,
-        [1.0] * len(pings) if weights is None else weights,
-        BEACONS,
-        OdometryNoise(),
-        RangeNoiseModel(sigma0_m=0.01, sigma_per_m=0.0),
-        np.zeros((3, 3)),
-        draws=draws,
-        rng=np.random.default_rng(5),
-        realised=realised,
-    )
 
 
 def test_that_an_efficient_estimator_fed_no_noise_stays_on_the_truth() -> None:
@@ -169,21 +190,9 @@ def test_that_ranges_2_cm_long_put_the_estimate_2_cm_farther_from_their_beacon()
     # A robot standing at (2, 1.5) with a 1 m prior, ranged 40 times by beacon 0 alone, every
     # range 2 cm long: the estimate ends 2 cm farther from the beacon along the line to it,
     # and nowhere across it (one beacon says nothing across).
-    ticks = np.arange(0.0, 4.05, 0.1)
-    truth = np.column_stack((ticks, np.full_like(ticks, 2.0), np.full_like(ticks, 1.5), 0 * ticks))
-    pings = ticks[1:]
+    truth, pings = _standing_run(4.0)
     long = RealisedNoise(np.zeros((len(truth), 3)), np.full(len(pings), 0.02))
-    _bounds, squared = pcrb_and_efficient_errors(
-        truth,
-        pings,
-        [0] * len(pings),
-        [1.0] * len(pings),
-        BEACONS,
-        OdometryNoise(),
-        RangeNoiseModel(sigma0_m=0.01, sigma_per_m=0.0),
-        np.eye(3),
-        realised=long,
-    )
+    _bounds, squared = _bound_run(truth, pings, [0] * len(pings), np.eye(3), realised=long)
     assert math.sqrt(squared[0, -1]) == pytest.approx(0.02, rel=1e-3)
     assert math.sqrt(squared[0, 0]) == pytest.approx(0.02, rel=0.05)
 
@@ -193,23 +202,11 @@ def test_that_ranges_agreeing_with_an_odometry_error_leave_it_where_it_is() -> N
     # than the robot is; every range from it is 2 cm long, as from that estimate: each
     # innovation is zero, so the error stays 2 cm at every ping. (With the range's sign
     # reversed the first range would pull the estimate 4 cm's worth the other way.)
-    ticks = np.arange(0.0, 2.05, 0.1)
-    truth = np.column_stack((ticks, np.full_like(ticks, 2.0), np.full_like(ticks, 1.5), 0 * ticks))
-    pings = ticks[1:] + 0.01
+    truth, pings = _standing_run(2.0, ping_delay_s=0.01)
     tick_error = np.zeros((len(truth), 3))
     tick_error[1, :2] = 0.02 * np.array([0.8, 0.6])  # along the line from beacon 0
     agreeing = RealisedNoise(tick_error, np.full(len(pings), 0.02))
-    _bounds, squared = pcrb_and_efficient_errors(
-        truth,
-        pings,
-        [0] * len(pings),
-        [1.0] * len(pings),
-        BEACONS,
-        OdometryNoise(),
-        RangeNoiseModel(sigma0_m=0.01, sigma_per_m=0.0),
-        np.eye(3),
-        realised=agreeing,
-    )
+    _bounds, squared = _bound_run(truth, pings, [0] * len(pings), np.eye(3), realised=agreeing)
     np.testing.assert_allclose(np.sqrt(squared[0]), 0.02, rtol=1e-9)
 
 
@@ -241,16 +238,5 @@ def test_that_the_draws_are_the_same_with_or_without_the_realised_run() -> None:
     truth, pings, index = _straight_run()
     silent = RealisedNoise(np.zeros((len(truth), 3)), np.zeros(len(pings)))
     _b, with_realised = _realised_errors(truth, pings, index, silent, draws=50)
-    _b, without = pcrb_and_efficient_errors(
-        truth,
-        pings,
-        index,
-        [1.0] * len(pings),
-        BEACONS,
-        OdometryNoise(),
-        RangeNoiseModel(sigma0_m=0.01, sigma_per_m=0.0),
-        np.zeros((3, 3)),
-        draws=50,
-        rng=np.random.default_rng(5),
-    )
+    _b, without = _bound_run(truth, pings, index, draws=50, rng=np.random.default_rng(5))
     np.testing.assert_array_equal(with_realised[:50], without)
