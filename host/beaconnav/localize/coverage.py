@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
 from beaconnav._types import BoolArray, Float32Array, FloatArray, IndexArray, IntArray, UInt8Array
 from beaconnav.deployment import Deployment
 from beaconnav.geometry import CoverageShape, beacon_covers, shape_for
+from beaconnav.localize import kernels
 from beaconnav.localize.maps import BoxMap, LocalizerMap, raster_centres
 
 
@@ -148,19 +150,12 @@ class Visibility:
 
     def cells(self, x_m: FloatArray | Float32Array, y_m: FloatArray | Float32Array) -> IndexArray:
         """Flat raster index per point (the border cell for points outside the raster)."""
-        kind = x_m.dtype.type
         inv = 1.0 / self.cell_m
-        col = x_m * kind(inv)
-        col += kind(1.0 - self.origin_xy[0] * inv)
-        np.maximum(col, 0.0, out=col)
-        np.minimum(col, self.cols + 1, out=col)
-        row = y_m * kind(inv)
-        row += kind(1.0 - self.origin_xy[1] * inv)
-        np.maximum(row, 0.0, out=row)
-        np.minimum(row, self.rows + 1, out=row)
-        flat: IndexArray = row.astype(np.intp)
-        flat *= self.cols + 2
-        flat += col.astype(np.intp)
+        scale = np.array(
+            [inv, 1.0 - self.origin_xy[0] * inv, 1.0 - self.origin_xy[1] * inv], dtype=x_m.dtype
+        )
+        flat: IndexArray = np.empty(len(x_m), dtype=np.intp)
+        kernels.raster_cells(x_m, y_m, scale, self.rows, self.cols, flat)
         return flat
 
     def cell_box(
@@ -169,8 +164,9 @@ class Visibility:
         """First and last row and column (padded raster, inclusive) of the points' cells:
         :meth:`cells` is monotonic in x and y, so the cells of the extremes bound them all
         (computed by :meth:`cells` itself, in the points' precision)."""
-        corners_x = x_m[[int(np.argmin(x_m)), int(np.argmax(x_m))]]
-        corners_y = y_m[[int(np.argmin(y_m)), int(np.argmax(y_m))]]
+        x_low, x_high, y_low, y_high = kernels.extremes(x_m, y_m)
+        corners_x = cast("FloatArray | Float32Array", np.array([x_low, x_high], dtype=x_m.dtype))
+        corners_y = cast("FloatArray | Float32Array", np.array([y_low, y_high], dtype=y_m.dtype))
         low, high = (int(c) for c in self.cells(corners_x, corners_y))
         width = self.cols + 2
         return low // width, high // width, low % width, high % width

@@ -98,11 +98,12 @@ from scipy.special import ndtri
 
 from beaconnav._types import BoolArray, Float32Array, FloatArray, IndexArray, UInt8Array
 from beaconnav.geometry import wrap_angle
+from beaconnav.localize import kernels
 from beaconnav.localize.coverage import BeaconTable, Visibility
 from beaconnav.localize.maps import FreeSpaceSampler, LocalizerMap
 from beaconnav.localize.modes import detect_two_modes
 from beaconnav.localize.motion import OdometryNoise, sample_composite, sample_motion
-from beaconnav.localize.resample import RESAMPLERS, effective_sample_size
+from beaconnav.localize.resample import RESAMPLERS
 from beaconnav.localize.sensor import CoreShare, RangeLikelihoodTable, RangeNoise
 
 InjectionProposal = Callable[[int, np.random.Generator], FloatArray]
@@ -523,8 +524,9 @@ class ParticleFilter:
     ) -> None:
         """Apply one robot-frame odometry increment ``(dx_m, dy_m, dtheta_rad)``; with
         ``covariance``, several composed ones (see :func:`~beaconnav.motion.accumulate`)."""
+        xy32 = None
         if covariance is None:
-            sample_motion(self.state, increment, self.config.odometry, self.rng)
+            xy32 = sample_motion(self.state, increment, self.config.odometry, self.rng)
         else:
             sample_composite(self.state, increment, covariance, self.rng)
         if self._tracked_pose is not None:
@@ -532,8 +534,9 @@ class ParticleFilter:
             dx, dy, dtheta = increment
             cos, sin = math.cos(theta), math.sin(theta)
             self._tracked_pose = (x + cos * dx - sin * dy, y + sin * dx + cos * dy, theta + dtheta)
-        self._slip(increment)
         self._moved()
+        self._xy32 = xy32
+        self._slip(increment)
         everywhere = self.visibility.free_in_box(self.cell_box())
         if everywhere is True:
             return  # every particle's cell is free
@@ -561,6 +564,9 @@ class ParticleFilter:
         direction = self.state[2, chosen] - increment[2] + math.atan2(increment[1], increment[0])
         self.state[0, chosen] += error * np.cos(direction)
         self.state[1, chosen] += error * np.sin(direction)
+        if self._xy32 is not None:  # the motion's single-precision copies, where they moved
+            self._xy32[0][chosen] = self.state[0, chosen]
+            self._xy32[1][chosen] = self.state[1, chosen]
 
     def _moved(self) -> None:
         """The particles moved (or were replaced): forget what was derived from positions."""
@@ -646,11 +652,8 @@ class ParticleFilter:
             # Cannot happen with the likelihood floor; recover rather than divide by zero.
             self.log_w = np.zeros(self.n)
             return math.log(self.n), math.log(self.n), np.full(self.n, 1.0 / self.n)
-        self.log_w -= peak
-        weights32 = np.exp(self.log_w.astype(np.float32))
-        total = float(weights32.sum(dtype=np.float64))
-        weights = weights32.astype(np.float64)
-        weights /= total
+        weights = np.empty(self.n)
+        _peak, total = kernels.normalise(self.log_w, weights)  # log_w -= peak, in place
         log_sum = math.log(total)
         return peak + offset + log_sum, log_sum, weights
 
@@ -686,11 +689,17 @@ class ParticleFilter:
         if self.config.calibrate:
             self._add_log_likelihood(self._calibrated_update(index, range_m, sigma))
         else:
-            log_likelihood, core = self._table.lookup(
-                range_m, self.predicted_range(index), sigma_m, excess
+            beacon_xy = (float(self.beacons.x_m[index]), float(self.beacons.y_m[index]))
+            core = self._table.add_lookup(
+                self.log_w,
+                range_m,
+                self.xy32(),
+                beacon_xy,
+                float(self._height_sq[index]),
+                sigma_m,
+                excess,
             )
             self._batch_core.append(core)
-            self._add_log_likelihood(log_likelihood)
             self._add_detection(index)
         self._batch_ranges += 1
         self._batch_log_sigma += math.log(max(sigma, 1e-6))
@@ -848,29 +857,21 @@ class ParticleFilter:
     def estimate(self, t_s: float, weights: FloatArray | None = None) -> PoseEstimate:
         w = self.weights() if weights is None else weights
         x, y, theta = self.state
-        # einsum, not dot / matmul: BLAS would spread these over threads, which on a shared
-        # machine costs more than it gains at these sizes.
-        mean_x = float(np.einsum("i,i", w, x))
-        mean_y = float(np.einsum("i,i", w, y))
-        theta32 = theta.astype(np.float32)  # float32 trig: see motion.sample_motion
-        mean_theta = math.atan2(
-            float(np.einsum("i,i", w, np.sin(theta32).astype(np.float64))),
-            float(np.einsum("i,i", w, np.cos(theta32).astype(np.float64))),
-        )
-        deviations = self.state - np.array([[mean_x], [mean_y], [mean_theta]])
-        deviations[2] = wrap_angle(deviations[2])
-        # Single precision for the products (deviations are small: 1e-7 of them is nothing).
-        deviations32 = deviations.astype(np.float32)
-        covariance = np.einsum(
-            "ij,kj->ik", deviations32 * w.astype(np.float32), deviations32
-        ).astype(np.float64)
+        near, mean_theta = kernels.circular_mean_near(w, theta)
+        if not near:  # headings spread over more than a radian: float32 trig (motion.py)
+            theta32 = theta.astype(np.float32)
+            mean_theta = math.atan2(
+                float(np.einsum("i,i", w, np.sin(theta32).astype(np.float64))),
+                float(np.einsum("i,i", w, np.cos(theta32).astype(np.float64))),
+            )
+        mean_x, mean_y, covariance, sum_w2 = kernels.weighted_moments(w, x, y, theta, mean_theta)
         return PoseEstimate(
             t_s=t_s,
             x_m=mean_x,
             y_m=mean_y,
             theta_rad=mean_theta,
             covariance=covariance,
-            ess=effective_sample_size(w),
+            ess=1.0 / sum_w2,  # resample.effective_sample_size
             multimodal=self._multimodal(w, covariance),
             n_particles=self.n,
         )

@@ -13,6 +13,7 @@ import numpy as np
 
 from beaconnav._types import Float32Array, FloatArray
 from beaconnav.geometry import wrap_angle
+from beaconnav.localize import kernels
 from beaconnav.motion import (
     OdometryNoise,
     accumulate,
@@ -61,8 +62,9 @@ def standard_normal32(rng: np.random.Generator, rows: int, count: int) -> Float3
     total = rows * count
     words = rng.bit_generator.random_raw((total + 3) // 4)
     picks = np.asarray(words, dtype=np.uint64).view(np.uint16)[:total]
-    draws: Float32Array = _NORMAL_TABLE.take(picks).reshape(rows, count)
-    return draws
+    draws: Float32Array = np.empty(total, dtype=np.float32)
+    kernels.gather(_NORMAL_TABLE, picks, draws)
+    return draws.reshape(rows, count)
 
 
 def sample_motion(
@@ -70,31 +72,31 @@ def sample_motion(
     increment: tuple[float, float, float],
     noise: OdometryNoise,
     rng: np.random.Generator,
-) -> None:
-    """Move particles in place by a noisy increment; ``state`` is ``(3, n)``: x_m, y_m, theta."""
+) -> tuple[Float32Array, Float32Array]:
+    """Move particles in place by a noisy increment; ``state`` is ``(3, n)``: x_m, y_m, theta.
+
+    Returns the new positions in single precision (the measurement hot path's copies, made
+    in the same pass)."""
     rot1, trans, rot2 = decompose(*increment)
     var_rot1, var_trans, var_rot2 = variances(rot1, trans, rot2, noise)
     count = state.shape[1]
     # Noise in single precision: drawing it is the costliest step of an update and 1e-7
     # relative precision is plenty for noise; poses accumulate in double precision.
-    f32 = np.float32
     draws = standard_normal32(rng, 3, count)
-    rot1_noise = draws[0]
-    rot1_noise *= f32(math.sqrt(var_rot1))
-    heading = state[2] + rot1_noise
-    heading += rot1
-    trans_hat = draws[1]
-    trans_hat *= f32(math.sqrt(var_trans))
-    trans_hat += f32(trans)
-    # Single-precision trig: numpy's float32 cos/sin are vectorised and ~10x faster; the
-    # 1e-7 relative error is far below any odometry noise.
-    heading32 = heading.astype(f32)
-    state[0] += trans_hat * np.cos(heading32)
-    state[1] += trans_hat * np.sin(heading32)
-    turn = draws[2]
-    turn *= f32(math.sqrt(var_rot2))
-    turn += f32(rot2)
-    state[2] = wrap_angle(heading + turn)
+    sd_rot1 = math.sqrt(var_rot1)
+    heading = np.empty(count)
+    kernels.motion_headings(state[2], draws[0], sd_rot1, rot1, heading)
+    cos_h, sin_h = np.empty(count), np.empty(count)
+    if not kernels.sin_cos_near(heading, sin_h, cos_h):
+        # Headings spread over more than a radian (a global start): numpy's float32 trig,
+        # vectorised and ~10x faster than double; 1e-7 relative error is far below the noise.
+        heading32 = heading.astype(np.float32)
+        cos_h, sin_h = np.cos(heading32).astype(np.float64), np.sin(heading32).astype(np.float64)
+    x32, y32 = np.empty(count, dtype=np.float32), np.empty(count, dtype=np.float32)
+    sd = np.array([sd_rot1, math.sqrt(var_trans), math.sqrt(var_rot2)])
+    mean = np.array([rot1, trans, rot2])
+    kernels.motion_advance(state, heading, draws, sd, mean, cos_h, sin_h, x32, y32)
+    return x32, y32
 
 
 def sample_composite(

@@ -12,6 +12,7 @@ from collections.abc import Callable
 import numpy as np
 
 from beaconnav._types import FloatArray, IndexArray
+from beaconnav.localize import kernels
 
 
 def normalise_log_weights(log_weights: FloatArray) -> FloatArray:
@@ -49,14 +50,8 @@ def systematic(weights: FloatArray, count: int, rng: np.random.Generator) -> Ind
     (clipped to [0, count]), so the copies per particle sum to exactly ``count``.
     """
     offset = rng.random()
-    below = _cumulative(weights)
-    below *= count
-    below -= offset
-    np.ceil(below, out=below)
-    np.clip(below, 0, count, out=below)
-    edges = below.astype(np.intp)
-    copies = np.diff(edges, prepend=0)
-    indices: IndexArray = np.repeat(np.arange(len(weights), dtype=np.intp), copies)
+    indices: IndexArray = np.empty(count, dtype=np.intp)
+    kernels.systematic_indices(weights, offset, indices)
     return indices
 
 

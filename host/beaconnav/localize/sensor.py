@@ -43,10 +43,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from beaconnav._types import BoolArray, Float32Array, FloatArray, IndexArray
+from beaconnav._types import BoolArray, Float32Array, FloatArray, Int32Array
+from beaconnav.localize import kernels
 from beaconnav.protocol.constants import RANGE_CAPTURE_MAX_MM
 
 _SQRT_2PI = math.sqrt(2.0 * math.pi)
+#: The density given to a range outside 0..z_max_m (which the model says cannot occur).
+OUT_OF_RANGE_DENSITY = 1e-12
+OUT_OF_RANGE_LOG_DENSITY = math.log(OUT_OF_RANGE_DENSITY)
 
 
 @dataclass(frozen=True)
@@ -100,7 +104,8 @@ def range_log_likelihood(
         scale = noise.tail_scale_sigmas * hit_sigma
         tail = np.exp(-np.maximum(residual, 0.0) / scale)
         density += (noise.w_nlos / scale) * tail * (residual >= 0.0)
-    floor = noise.w_rand / noise.z_max_m if 0.0 <= measured_m <= noise.z_max_m else 1e-12
+    in_range = 0.0 <= measured_m <= noise.z_max_m
+    floor = noise.w_rand / noise.z_max_m if in_range else OUT_OF_RANGE_DENSITY
     density += floor
     detect = np.where(visible, noise.p_detect_visible, noise.p_detect_hidden)
     log_likelihood: FloatArray = np.log(density * detect)
@@ -185,6 +190,22 @@ class RangeLikelihoodTable:
         """
         return self.lookup(measured_m, predicted_m, sigma_m, excess_scale)[0]
 
+    def _entry(
+        self, measured_m: float, sigma_m: float | None, excess_scale: float
+    ) -> tuple[FloatArray, float, float, Float32Array] | None:
+        """The table for a range (None for one outside 0..z_max_m)."""
+        noise = self.noise
+        if not 0.0 <= measured_m <= noise.z_max_m:
+            return None
+        if sigma_m is None:
+            sigma = noise.sigma_at(measured_m)
+            hit_sigma = noise.hit_sigma_at(measured_m)
+        else:
+            sigma = hit_sigma = max(sigma_m, 1e-6)
+        if excess_scale > 0.0:
+            sigma = math.hypot(sigma, excess_scale * measured_m)
+        return self._table(sigma, noise.tail_scale_sigmas * hit_sigma / sigma)
+
     def lookup(
         self,
         measured_m: float,
@@ -195,25 +216,40 @@ class RangeLikelihoodTable:
         """:meth:`log_likelihood`, and where each particle's residual fell in the table (to
         weigh the core's share of the range later, :class:`CoreShare`; None for a range
         outside 0..z_max_m, which no particle's core explains)."""
-        noise = self.noise
-        if not 0.0 <= measured_m <= noise.z_max_m:
-            return np.full(len(predicted_m), math.log(1e-12)), None
-        if sigma_m is None:
-            sigma = noise.sigma_at(measured_m)
-            hit_sigma = noise.hit_sigma_at(measured_m)
-        else:
-            sigma = hit_sigma = max(sigma_m, 1e-6)
-        if excess_scale > 0.0:
-            sigma = math.hypot(sigma, excess_scale * measured_m)
-        table, low, inv_step, core = self._table(sigma, noise.tail_scale_sigmas * hit_sigma / sigma)
-        # index = (z - r - low) / step + 0.5, truncated, clamped to the table's ends by take
-        # (numpy 2: clipping in take is cheaper than clamping the floats first; truncation
-        # toward zero of an index in (-1, 0) gives 0 either way, as does the clip below it).
-        predicted_m *= predicted_m.dtype.type(-inv_step)
-        predicted_m += predicted_m.dtype.type((measured_m - low) * inv_step + 0.5)
-        rows = predicted_m.astype(np.intp)
-        looked_up: FloatArray = table.take(rows, mode="clip")
+        entry = self._entry(measured_m, sigma_m, excess_scale)
+        if entry is None:
+            return np.full(len(predicted_m), OUT_OF_RANGE_LOG_DENSITY), None
+        table, low, inv_step, core = entry
+        rows = np.empty(len(predicted_m), dtype=np.int32)
+        kernels.table_rows(predicted_m, measured_m, low, inv_step, len(table) - 1, rows)
+        looked_up: FloatArray = table.take(rows)
         return looked_up, CoreShare(rows, core)
+
+    def add_lookup(
+        self,
+        log_w: FloatArray,
+        measured_m: float,
+        xy32: tuple[Float32Array, Float32Array],
+        beacon_xy_m: tuple[float, float],
+        height_sq_m2: float,
+        sigma_m: float | None = None,
+        excess_scale: float = 0.0,
+    ) -> CoreShare | None:
+        """:meth:`lookup` added to ``log_w`` in place, the predicted ranges computed on the
+        way from the particles' single-precision positions ``xy32`` and the beacon's
+        position (and squared height above the receiver): the filter's hot path, one pass
+        over the particles (:func:`.kernels.add_range_rows`)."""
+        entry = self._entry(measured_m, sigma_m, excess_scale)
+        if entry is None:
+            log_w += OUT_OF_RANGE_LOG_DENSITY
+            return None
+        table, low, inv_step, core = entry
+        rows = np.empty(len(log_w), dtype=np.int32)
+        kernels.add_range_rows(
+            xy32[0], xy32[1], *beacon_xy_m, height_sq_m2, measured_m, low, inv_step,
+            table, log_w, rows,
+        )  # fmt: skip
+        return CoreShare(rows, core)
 
 
 class CoreShare:
@@ -224,11 +260,11 @@ class CoreShare:
 
     __slots__ = ("rows", "table")
 
-    def __init__(self, rows: IndexArray, table: Float32Array) -> None:
+    def __init__(self, rows: Int32Array, table: Float32Array) -> None:
         self.rows = rows
         self.table = table
 
     def mean(self, weights: Float32Array) -> float:
         """The core's share of the range averaged over the particles with ``weights``
         (normalised): below 1/2, the tail (echo, outlier) explains it more than the core."""
-        return float(np.einsum("i,i", weights, self.table.take(self.rows, mode="clip")))
+        return float(kernels.weighted_share(weights, self.rows, self.table))
