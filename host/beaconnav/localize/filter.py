@@ -86,6 +86,7 @@ as needed for the KL divergence between sample and true posterior to stay below
 
 from __future__ import annotations
 
+import bisect
 import math
 import statistics
 from collections import deque
@@ -298,6 +299,35 @@ class PoseEstimate:
         }
 
 
+class SortedWindow:
+    """The last ``size`` values, also kept sorted: the median of a window after each new
+    value without sorting it again (a range's innovation, once per range)."""
+
+    def __init__(self, size: int) -> None:
+        self._values: deque[float] = deque(maxlen=size)
+        self._sorted: list[float] = []
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def append(self, value: float) -> None:
+        if len(self._values) == self._values.maxlen:
+            del self._sorted[bisect.bisect_left(self._sorted, self._values[0])]
+        self._values.append(value)
+        bisect.insort(self._sorted, value)
+
+    def clear(self) -> None:
+        self._values.clear()
+        self._sorted.clear()
+
+    def median(self) -> float:
+        """``statistics.median`` of the window (the mean of the middle two if even)."""
+        middle, odd = divmod(len(self._sorted), 2)
+        if odd:
+            return self._sorted[middle]
+        return (self._sorted[middle - 1] + self._sorted[middle]) / 2
+
+
 class ParticleFilter:
     """``state`` is ``(3, n)`` (rows x_m, y_m, theta_rad: contiguous rows keep numpy fast);
     ``poses`` is the same data as ``(n, 3)``."""
@@ -382,7 +412,7 @@ class ParticleFilter:
         #: configured sigmas and relative to the range; the extra scale error they show.
         self._tracked_pose: tuple[float, float, float] | None = None
         window = config.adapt_scale_window_ranges
-        self._innovation_sigmas: deque[float] = deque(maxlen=window)
+        self._innovation_sigmas = SortedWindow(window)
         self._innovation_relative: deque[float] = deque(maxlen=window)
         self._innovation_beacons: deque[int] = deque(maxlen=window)
         self.adapted_scale_sigma = 0.0
@@ -647,13 +677,12 @@ class ParticleFilter:
         particle's underflow to 0, which no estimate or resampling can tell from e^-87)."""
         offset = self._log_w_offset
         self._log_w_offset = 0.0
-        peak = float(np.max(self.log_w))
+        weights = np.empty(self.n)
+        peak, total = kernels.normalise(self.log_w, weights)  # log_w -= peak, in place
         if not math.isfinite(peak):
             # Cannot happen with the likelihood floor; recover rather than divide by zero.
             self.log_w = np.zeros(self.n)
             return math.log(self.n), math.log(self.n), np.full(self.n, 1.0 / self.n)
-        weights = np.empty(self.n)
-        _peak, total = kernels.normalise(self.log_w, weights)  # log_w -= peak, in place
         log_sum = math.log(total)
         return peak + offset + log_sum, log_sum, weights
 
@@ -725,7 +754,7 @@ class ParticleFilter:
         if len(window) < cfg.adapt_scale_window_ranges:
             return
         scale = 0.0
-        large = statistics.median(self._innovation_sigmas) / _MAD_TO_SIGMA >= cfg.adapt_scale_sigmas
+        large = self._innovation_sigmas.median() / _MAD_TO_SIGMA >= cfg.adapt_scale_sigmas
         # Taken up when the innovations are of one sign (a scale error makes every range
         # long, or every one short); kept while they stay that large.
         if large and (self.adapted_scale_sigma > 0.0 or self._one_sign()):

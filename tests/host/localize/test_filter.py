@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+import statistics
 
 import numpy as np
 import pytest
 from localize_helpers import ring_deployment
 
 from beaconnav.localize.coverage import BeaconTable
-from beaconnav.localize.filter import LocalizerConfig, ParticleFilter
+from beaconnav.localize.filter import LocalizerConfig, ParticleFilter, SortedWindow
 from beaconnav.localize.maps import BoxMap
 from beaconnav.localize.sensor import RangeNoise
 
@@ -214,3 +215,17 @@ def test_that_the_likelihood_averages_do_not_depend_on_how_well_the_start_was_kn
     prior = _long_term_average((1.0, 1.5), np.diag([0.02**2, 0.02**2, 0.01]), seed)
     off = _long_term_average((1.1, 1.4), np.diag([0.05**2, 0.05**2, 0.01]), seed)
     assert max(exact, prior, off) < 1.05 * min(exact, prior, off)
+
+
+def test_that_a_sorted_window_has_the_median_of_its_last_values_after_each_one() -> None:
+    rng = np.random.default_rng(4)
+    window = SortedWindow(20)
+    values = [float(v) for v in rng.integers(0, 6, 200)]  # ties: removing a repeated value
+    for count, value in enumerate(values, start=1):
+        window.append(value)
+        recent = values[max(0, count - 20) : count]
+        assert len(window) == len(recent)
+        assert window.median() == statistics.median(recent)
+    window.clear()
+    window.append(2.5)
+    assert window.median() == 2.5
