@@ -887,7 +887,7 @@ class ParticleFilter:
         w = self.weights() if weights is None else weights
         x, y, theta = self.state
         near, mean_theta = kernels.circular_mean_near(w, theta)
-        if not near:  # headings spread over more than a radian: float32 trig (motion.py)
+        if not near:  # headings beyond kernels.NEAR_RAD of the first: float32 trig
             theta32 = theta.astype(np.float32)
             mean_theta = math.atan2(
                 float(np.einsum("i,i", w, np.sin(theta32).astype(np.float64))),

@@ -54,6 +54,14 @@ def _wrapped(angle_rad: float) -> float:
 
 
 @_compiled
+def _table_row(base: Any, predicted_m: Any, inv_step: Any, last_row: Any) -> np.int32:
+    """The table row of a residual: ``base - predicted_m * inv_step`` (``base`` is
+    (measured - the table's lowest residual) / step + 1/2) truncated and clamped to
+    0..last_row, all in the arguments' own precision (the one rule for both lookups)."""
+    return np.int32(min(max(base - predicted_m * inv_step, base * 0), last_row))
+
+
+@_compiled
 def add_range_rows(
     x32: Float32Array,
     y32: Float32Array,
@@ -79,13 +87,11 @@ def add_range_rows(
     scale = f32(inv_step)
     base = f32((measured_m - low_m) * inv_step + 0.5)
     bx, by, h2 = f32(beacon_x_m), f32(beacon_y_m), f32(height_sq_m2)
-    zero = f32(0.0)
     # Two loops: the first vectorises (the gather in the second would keep it from it).
     for i in range(x32.shape[0]):
         dx = x32[i] - bx
         dy = y32[i] - by
-        position = base - math.sqrt(dx * dx + dy * dy + h2) * scale
-        rows[i] = np.int32(min(max(position, zero), last))
+        rows[i] = _table_row(base, math.sqrt(dx * dx + dy * dy + h2), scale, last)
     for i in range(x32.shape[0]):
         log_w[i] += table[rows[i]]
 
@@ -103,7 +109,7 @@ def table_rows(
     last = float(last_row)
     base = (measured_m - low_m) * inv_step + 0.5
     for i in range(predicted_m.shape[0]):
-        rows[i] = np.int32(min(max(base - predicted_m[i] * inv_step, 0.0), last))
+        rows[i] = _table_row(base, predicted_m[i], inv_step, last)
 
 
 @_compiled

@@ -88,7 +88,7 @@ def sample_motion(
     kernels.motion_headings(state[2], draws[0], sd_rot1, rot1, heading)
     cos_h, sin_h = np.empty(count), np.empty(count)
     if not kernels.sin_cos_near(heading, sin_h, cos_h):
-        # Headings spread over more than a radian (a global start): numpy's float32 trig,
+        # Headings more than NEAR_RAD from the first (a global start): numpy's float32 trig,
         # vectorised and ~10x faster than double; 1e-7 relative error is far below the noise.
         heading32 = heading.astype(np.float32)
         cos_h, sin_h = np.cos(heading32).astype(np.float64), np.sin(heading32).astype(np.float64)
